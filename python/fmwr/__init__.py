@@ -1,0 +1,42 @@
+"""fmwr: a fast, deterministic simulator and controller library for four-wheeled
+Mecanum robots whose centre of mass is offset and moves.
+
+>>> import fmwr
+>>> res = fmwr.simulate("case1", "rise_ac", seed=0)            # doctest: +SKIP
+>>> res.metrics["rmse_steady"]                                   # doctest: +SKIP
+"""
+from . import _fmwr
+from ._fmwr import SimulationDiverged
+from .controllers import NAMES as CONTROLLERS
+from .controllers import Controller, valid_gains
+from .params import RobotParams
+from .plant import DisturbedRollout, Plant
+from .profiles import Constant, Samples, Sinusoids
+from .reference import Circle, FigureEight
+from .result import ResultSet, SimulationResult
+from .scenario import Scenario, WheelGround
+from .simulate import compare, simulate
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "CONTROLLERS",
+    "Circle",
+    "Constant",
+    "Controller",
+    "DisturbedRollout",
+    "FigureEight",
+    "Plant",
+    "ResultSet",
+    "RobotParams",
+    "Samples",
+    "Scenario",
+    "SimulationDiverged",
+    "SimulationResult",
+    "Sinusoids",
+    "WheelGround",
+    "compare",
+    "simulate",
+    "valid_gains",
+    "_fmwr",
+]

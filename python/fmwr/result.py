@@ -1,0 +1,177 @@
+"""Simulation results in the manner of python-control's ``TimeResponseData``."""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, Dict, Iterator, List, Optional, Sequence
+
+import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .controllers import Controller
+    from .scenario import Scenario
+
+#: Per-channel metric names and their units.
+CHANNELS = ("x", "y", "phi")
+
+
+class SimulationResult:
+    """One closed-loop run. All arrays have N + 1 rows (samples at ``t = k·dt``).
+
+    Attributes:
+        t: ``(N+1,)`` time, s.
+        x: ``(N+1, 6)`` measured state ``[x, y, φ, ẋ, ẏ, φ̇]`` (m, rad, m/s, rad/s).
+        q: ``(N+1, 3)`` pose (m, m, rad). ``q_ref``: reference pose. ``x_ref``: reference state.
+        error: ``(N+1, 3)`` tracking error ``q − q_ref`` (m, m, rad).
+        tau: ``(N+1, 4)`` wheel torques, N·m (the last row is computed but not applied).
+        F_ff, F_rl, chi: ``(N+1, 3)`` feed-forward, RL and RISE parts of the command as
+            generalised forces (N, N, N·m).
+        d_hat: ``(N+1, 3)`` RISE estimate of the lumped disturbance, ``−χ``.
+        d_true: ``(N+1, 3)`` true lumped disturbance ``M0 q̈ − B τ`` (N, N, N·m).
+        loads, slip: ``(N+1, 4)`` wheel normal loads (N) and slip ratios.
+        com: ``(N+1, 2)`` COM in the body frame (m). mass: ``(N+1,)`` body mass (kg).
+        bellman: ``(N+1,)`` Bellman error δ.
+        Wc, Wa: ``(N+1, 21)`` critic and actor weights (empty ``(N+1, 0)`` without).
+        W_star: ``(21,)`` ideal weights or None.
+        critic_error, actor_error: ``(N+1,)`` ``‖Ŵ − W*‖/‖W*‖`` (NaN without weights).
+        guard: ``(N+1,)`` 1 where the admissibility guard refused an actor update.
+        metrics: dict (see ``docs/algorithm.md`` §Metrics).
+        scenario, controller, seed: what produced it.
+    """
+
+    def __init__(self, raw: Dict[str, Any], scenario: "Scenario", controller: "Controller", seed: int) -> None:
+        self.scenario = scenario
+        self.controller = controller
+        self.seed = seed
+        self.metrics: Dict[str, Any] = dict(raw["metrics"])
+        ws = raw.get("W_star")
+        self.W_star: Optional[np.ndarray] = None if ws is None else np.asarray(ws, dtype=float)
+        self.recorded = "t" in raw
+        if not self.recorded:
+            return
+        self.t: np.ndarray = raw["t"]
+        self.x: np.ndarray = raw["x"]
+        self.x_ref: np.ndarray = raw["x_ref"]
+        self.q = self.x[:, :3]
+        self.q_ref = self.x_ref[:, :3]
+        self.error = self.q - self.q_ref
+        self.tau: np.ndarray = raw["tau"]
+        self.F_ff: np.ndarray = raw["F_ff"]
+        self.F_rl: np.ndarray = raw["F_rl"]
+        self.chi: np.ndarray = raw["chi"]
+        self.d_hat = -self.chi
+        self.d_true: np.ndarray = raw["d_true"]
+        self.loads: np.ndarray = raw["loads"]
+        self.slip: np.ndarray = raw["slip"]
+        self.com: np.ndarray = raw["com"]
+        self.mass: np.ndarray = raw["mass"]
+        self.bellman: np.ndarray = raw["bellman"]
+        self.Wc: np.ndarray = raw["Wc"]
+        self.Wa: np.ndarray = raw["Wa"]
+        self.guard: np.ndarray = raw["guard"]
+        if self.W_star is not None and self.Wc.shape[1] == 21:
+            n = max(np.linalg.norm(self.W_star), 1e-300)
+            self.critic_error = np.linalg.norm(self.Wc - self.W_star, axis=1) / n
+            self.actor_error = np.linalg.norm(self.Wa - self.W_star, axis=1) / n
+        else:
+            self.critic_error = np.full(self.t.shape, np.nan)
+            self.actor_error = np.full(self.t.shape, np.nan)
+
+    @property
+    def label(self) -> str:
+        """Legend label."""
+        return self.controller.label
+
+    @property
+    def has_weights(self) -> bool:
+        return self.recorded and self.Wc.shape[1] == 21
+
+    def __repr__(self) -> str:
+        m = self.metrics
+        r = ", ".join(f"{v:.4g}" for v in m["rmse"])
+        return f"<SimulationResult {self.scenario.name} / {self.label} seed={self.seed}: rmse=({r}) effort={m['effort']:.1f} N·m·s>"
+
+    def flat_metrics(self) -> Dict[str, Any]:
+        """Metrics with per-channel lists split into ``rmse_x``, ``rmse_y``, ``rmse_phi`` …"""
+        out: Dict[str, Any] = {"scenario": self.scenario.name, "controller": self.label, "seed": self.seed}
+        for k, v in self.metrics.items():
+            if isinstance(v, (list, tuple)):
+                for c, x in zip(CHANNELS, v):
+                    out[f"{k}_{c}"] = x
+            else:
+                out[k] = v
+        return out
+
+    def to_pandas(self) -> Any:
+        """A ``pandas.DataFrame`` indexed by time with one column per signal
+        (needs the ``pandas`` extra)."""
+        try:
+            import pandas as pd
+        except ImportError as e:  # pragma: no cover
+            raise ImportError("to_pandas needs pandas: pip install 'fmwr[pandas]'") from e
+        if not self.recorded:
+            raise ValueError("this result was run with record=False: no time series to convert")
+        cols: Dict[str, np.ndarray] = {}
+        for name, arr, labels in [
+            ("", self.x, ["x", "y", "phi", "xdot", "ydot", "phidot"]),
+            ("ref_", self.x_ref, ["x", "y", "phi", "xdot", "ydot", "phidot"]),
+            ("e_", self.error, list(CHANNELS)),
+            ("tau", self.tau, ["1", "2", "3", "4"]),
+            ("F_ff_", self.F_ff, list(CHANNELS)),
+            ("F_rl_", self.F_rl, list(CHANNELS)),
+            ("chi_", self.chi, list(CHANNELS)),
+            ("d_true_", self.d_true, list(CHANNELS)),
+            ("load", self.loads, ["1", "2", "3", "4"]),
+            ("slip", self.slip, ["1", "2", "3", "4"]),
+            ("com_", self.com, ["x", "y"]),
+        ]:
+            for i, lab in enumerate(labels):
+                cols[name + lab] = arr[:, i]
+        cols["mass"] = self.mass
+        cols["bellman"] = self.bellman
+        cols["critic_error"] = self.critic_error
+        cols["actor_error"] = self.actor_error
+        df = pd.DataFrame(cols, index=pd.Index(self.t, name="t"))
+        df.attrs.update({"scenario": self.scenario.name, "controller": self.label, "seed": self.seed})
+        return df
+
+    def plot(self, kind: str = "summary", **kwargs: Any) -> Any:
+        """Plot with :mod:`fmwr.plot` (``kind``: ``summary``, ``trajectory``, ``errors``,
+        ``torques``, ``weights``, ``com``, ``disturbance``, ``bellman``, ``wheels``)."""
+        from . import plot as _plot
+
+        return _plot.plot(self, kind=kind, **kwargs)
+
+
+class ResultSet(Sequence[SimulationResult]):
+    """Results of several controllers on one scenario, for overlays and tables."""
+
+    def __init__(self, results: Sequence[SimulationResult]) -> None:
+        self._results: List[SimulationResult] = list(results)
+
+    def __getitem__(self, i: Any) -> Any:
+        if isinstance(i, str):
+            for r in self._results:
+                if r.label == i or r.controller.name == i:
+                    return r
+            raise KeyError(i)
+        return self._results[i]
+
+    def __len__(self) -> int:
+        return len(self._results)
+
+    def __iter__(self) -> Iterator[SimulationResult]:
+        return iter(self._results)
+
+    def metrics_table(self) -> List[Dict[str, Any]]:
+        """One flat metrics dict per result."""
+        return [r.flat_metrics() for r in self._results]
+
+    def to_pandas(self) -> Any:
+        """Metrics as a DataFrame, one row per result."""
+        import pandas as pd
+
+        return pd.DataFrame(self.metrics_table())
+
+    def plot(self, kind: str = "summary", **kwargs: Any) -> Any:
+        from . import plot as _plot
+
+        return _plot.plot(self, kind=kind, **kwargs)

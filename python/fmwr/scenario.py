@@ -1,0 +1,213 @@
+"""Scenarios: the plant, its uncertainties, the reference and the run length.
+
+``Scenario.case1()`` and ``Scenario.case2()`` are the paper's Section 4.2 cases.
+Every field can be changed with keywords or :meth:`Scenario.replace`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields, replace
+from typing import Any, Dict, Tuple
+
+from . import _fmwr
+from .params import RobotParams
+from .profiles import Constant, Profile, Samples, Sinusoids, as_profile, profile_to_toml
+from .reference import Circle, Reference, reference_from_dict
+
+#: Initial state of eq. (54): [x, y, φ, ẋ, ẏ, φ̇].
+X0_PAPER: Tuple[float, ...] = (1.5, 1.5, 1.4, 0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class WheelGround:
+    """Wheel–ground model (docs/model.md §4).
+
+    Attributes:
+        slip: apply slip ``τ_eff = (1 − ρi) τi``, ``ρi = min(rho_max, ρ0(t) √(N̄/Ni))``.
+        rho_max: largest slip ratio, in [0, 0.999].
+        mu_roll: rolling-resistance coefficient (torque ``mu_roll · Ni · r · tanh(θ̇/omega_s)``), ≥ 0.
+        omega_s: smoothing wheel speed of the rolling resistance, rad/s (> 0).
+        b_visc: viscous friction at the mean load, N·m·s/rad (≥ 0), scaled by ``Ni/N̄``.
+    """
+
+    slip: bool = True
+    rho_max: float = 0.6
+    mu_roll: float = 0.02
+    omega_s: float = 0.5
+    b_visc: float = 0.002
+
+    @classmethod
+    def none(cls) -> "WheelGround":
+        """No slip and no friction (the ideal plant)."""
+        return cls(slip=False, mu_roll=0.0, b_visc=0.0)
+
+    def to_dict(self) -> Dict[str, Any]:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+#: Default slip level ρ0(t) of both cases (the paper gives none): 0.1 ± 0.05 at 0.5 rad/s.
+SLIP_DEFAULT = Sinusoids(0.1, (Sinusoids.sin(0.05, 0.5),))
+
+#: COM path of Case 2, eq. (44) (m).
+COM_X_CASE2 = Sinusoids(0.0, (Sinusoids.sin(0.05, 0.8), Sinusoids.cos(0.025, 1.5), Sinusoids.sin(0.03, 2.5)))
+COM_Y_CASE2 = Sinusoids(
+    0.0, (Sinusoids.sin(0.03, 0.3), Sinusoids.cos(0.06, 1.2), Sinusoids.sin(0.05, 2.8), Sinusoids.cos(0.02, 3.5))
+)
+#: Payload of Case 2, Δm = 3 kg (eq. 56) at 0.5 rad/s (frequency not given; spec item 6).
+PAYLOAD_CASE2 = Sinusoids(0.0, (Sinusoids.sin(3.0, 0.5),))
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A closed-loop scenario.
+
+    Attributes:
+        params: robot parameters; ``params.mb`` is also the controllers' nominal mass.
+        reference: the reference trajectory (default: circle, radius 1 m, 0.5 rad/s, tangent heading).
+        x0: initial state ``[x, y, φ, ẋ, ẏ, φ̇]`` (m, rad, m/s, rad/s), default eq. (54).
+        com_x, com_y: COM position in the body frame (m), x forward, y left. Must stay
+            inside the footprint ``|cx| < a``, ``|cy| < b`` (eq. 3).
+        payload: added body mass Δm(t) (kg); the plant's body mass is ``params.mb + payload(t)``.
+        slip: slip level ρ0(t) (dimensionless, |ρ0| < 1).
+        wheel_ground: slip and friction model.
+        com_dynamics: include the ``ċ``, ``c̈`` terms of a moving COM.
+        noise_std: standard deviation of the Gaussian disturbance torque per wheel (N·m),
+            drawn each step from the run's seed and held.
+        tau_ext: constant external disturbance torque per wheel (N·m).
+        duration: s (> 0). dt: control and integration step, s (> 0, ≤ duration).
+        name: a label for plots and tables.
+    """
+
+    params: RobotParams = field(default_factory=RobotParams)
+    reference: Reference = field(default_factory=Circle)
+    x0: Tuple[float, ...] = X0_PAPER
+    com_x: Profile = Constant(0.0)
+    com_y: Profile = Constant(0.0)
+    payload: Profile = Constant(0.0)
+    slip: Profile = SLIP_DEFAULT
+    wheel_ground: WheelGround = field(default_factory=WheelGround)
+    com_dynamics: bool = True
+    noise_std: float = 0.0
+    tau_ext: Tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    duration: float = 50.0
+    dt: float = 1e-3
+    name: str = "custom"
+
+    def __post_init__(self) -> None:
+        for name in ("com_x", "com_y", "payload", "slip"):
+            object.__setattr__(self, name, as_profile(getattr(self, name), name))
+        object.__setattr__(self, "x0", tuple(float(v) for v in self.x0))
+        object.__setattr__(self, "tau_ext", tuple(float(v) for v in self.tau_ext))
+        if len(self.x0) != 6:
+            raise ValueError(f"x0 must have 6 entries [x, y, phi, xdot, ydot, phidot] (got {len(self.x0)})")
+        if len(self.tau_ext) != 4:
+            raise ValueError(f"tau_ext must have 4 entries, one per wheel (got {len(self.tau_ext)})")
+        _fmwr.validate_scenario(self.to_dict())
+
+    # presets ------------------------------------------------------------------
+    @classmethod
+    def case1(cls, **changes: Any) -> "Scenario":
+        """Case 1: COM fixed at (0.15, 0.15) m (eq. 55), time-varying slip, no disturbance torque."""
+        base = cls(com_x=Constant(0.15), com_y=Constant(0.15), name="case1")
+        return base.replace(**changes) if changes else base
+
+    @classmethod
+    def case2(cls, **changes: Any) -> "Scenario":
+        """Case 2: COM path of eq. (44), Δm = 3 kg, Gaussian disturbance torque (std 1.5 N·m), slip."""
+        base = cls(com_x=COM_X_CASE2, com_y=COM_Y_CASE2, payload=PAYLOAD_CASE2, noise_std=1.5, name="case2")
+        return base.replace(**changes) if changes else base
+
+    @classmethod
+    def named(cls, name: str) -> "Scenario":
+        """``"case1"`` or ``"case2"``."""
+        if name == "case1":
+            return cls.case1()
+        if name == "case2":
+            return cls.case2()
+        raise ValueError(f"scenario must be a Scenario or one of 'case1', 'case2' (got {name!r})")
+
+    def replace(self, **changes: Any) -> "Scenario":
+        """A copy with some fields changed (validated)."""
+        return replace(self, **changes)
+
+    @property
+    def steps(self) -> int:
+        """Number of steps N = round(duration / dt)."""
+        return int(round(self.duration / self.dt))
+
+    # conversion -----------------------------------------------------------------
+    def _mass_dict(self) -> Dict[str, Any]:
+        p = self.payload
+        mb = float(self.params.mb)
+        if isinstance(p, Constant):
+            return Constant(mb + p.value).to_dict()
+        if isinstance(p, Sinusoids):
+            return Sinusoids(mb + p.offset, p.terms).to_dict()
+        assert isinstance(p, Samples)
+        return Samples(list(p.t), [mb + float(v) for v in p.v]).to_dict()
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The dict the extension reads."""
+        return {
+            "params": self.params.to_dict(),
+            "wheel_ground": self.wheel_ground.to_dict(),
+            "com_dynamics": bool(self.com_dynamics),
+            "reference": self.reference.to_dict(),
+            "x0": list(self.x0),
+            "com_x": self.com_x.to_dict(),
+            "com_y": self.com_y.to_dict(),
+            "mass": self._mass_dict(),
+            "slip": self.slip.to_dict(),
+            "noise_std": float(self.noise_std),
+            "tau_ext": list(self.tau_ext),
+            "duration": float(self.duration),
+            "dt": float(self.dt),
+        }
+
+    def to_toml_dict(self) -> Dict[str, Any]:
+        """A dict for a TOML file (see :mod:`fmwr.io`)."""
+        return {
+            "name": self.name,
+            "duration": float(self.duration),
+            "dt": float(self.dt),
+            "x0": list(self.x0),
+            "noise_std": float(self.noise_std),
+            "tau_ext": list(self.tau_ext),
+            "com_dynamics": bool(self.com_dynamics),
+            "params": self.params.to_dict(),
+            "wheel_ground": self.wheel_ground.to_dict(),
+            "reference": {k: v for k, v in self.reference.to_dict().items()},
+            "com_x": profile_to_toml(self.com_x),
+            "com_y": profile_to_toml(self.com_y),
+            "payload": profile_to_toml(self.payload),
+            "slip": profile_to_toml(self.slip),
+        }
+
+    @classmethod
+    def from_toml_dict(cls, d: Dict[str, Any]) -> "Scenario":
+        """Inverse of :meth:`to_toml_dict`; unknown keys are an error."""
+        d = dict(d)
+        known = {f.name for f in fields(cls)}
+        unknown = set(d) - known
+        if unknown:
+            raise ValueError(f"unknown scenario field(s): {', '.join(sorted(unknown))}; valid: {', '.join(sorted(known))}")
+        if "params" in d:
+            d["params"] = RobotParams(**d["params"])
+        if "wheel_ground" in d:
+            d["wheel_ground"] = WheelGround(**d["wheel_ground"])
+        if "reference" in d:
+            d["reference"] = reference_from_dict(d["reference"])
+        for k in ("x0", "tau_ext"):
+            if k in d:
+                d[k] = tuple(d[k])
+        return cls(**d)
+
+
+def as_scenario(s: Any) -> Scenario:
+    """A Scenario from a Scenario or a preset name."""
+    if isinstance(s, Scenario):
+        return s
+    if isinstance(s, str):
+        return Scenario.named(s)
+    raise ValueError(f"scenario must be a Scenario or one of 'case1', 'case2' (got {type(s).__name__})")
+
+

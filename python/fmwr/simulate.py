@@ -1,0 +1,58 @@
+"""``fmwr.simulate``: one closed-loop run in Rust."""
+from __future__ import annotations
+
+from typing import Any, Sequence, Union
+
+from . import _fmwr
+from .controllers import Controller, as_controller
+from .result import ResultSet, SimulationResult
+from .scenario import Scenario, as_scenario
+
+
+def _seed(seed: Any) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, int) or not (0 <= seed < 2**64):
+        raise ValueError(f"seed must be an integer in [0, 2**64) (got {seed!r})")
+    return int(seed)
+
+
+def simulate(
+    scenario: Union[Scenario, str] = "case1",
+    controller: Union[Controller, str] = "rise_ac",
+    seed: int = 0,
+    *,
+    record: bool = True,
+    **gains: Any,
+) -> SimulationResult:
+    """Run ``controller`` on ``scenario`` (plant and controller in Rust, GIL released).
+
+    Args:
+        scenario: a :class:`Scenario` or ``"case1"`` / ``"case2"``.
+        controller: a name (see :data:`fmwr.controllers.NAMES`) or a :class:`Controller`.
+        seed: seeds the disturbance noise (and the extrapolation points): same scenario
+            and seed, same numbers.
+        record: keep the time series (else only ``metrics``).
+        **gains: gains overriding the controller's (e.g. ``ks=50``, ``learning="extrapolated"``).
+
+    Returns:
+        :class:`SimulationResult`.
+
+    Raises:
+        ValueError: an invalid scenario field or gain (the message names it).
+        SimulationDiverged: the closed loop blew up (the message says when).
+    """
+    scn = as_scenario(scenario)
+    ctrl = as_controller(controller, gains)
+    s = _seed(seed)
+    raw = _fmwr.simulate(scn.to_dict(), ctrl.to_dict(), s, bool(record))
+    return SimulationResult(raw, scn, ctrl, s)
+
+
+def compare(
+    scenario: Union[Scenario, str] = "case2",
+    controllers: Sequence[Union[Controller, str]] = ("rise_ac", "robust_rl"),
+    seed: int = 0,
+    *,
+    record: bool = True,
+) -> ResultSet:
+    """Run several controllers on one scenario with the same seed."""
+    return ResultSet([simulate(scenario, c, seed, record=record) for c in controllers])

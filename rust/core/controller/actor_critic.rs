@@ -1,0 +1,462 @@
+//! The online actor–critic of Section 3.3 with a discounted cost, in two modes:
+//!
+//! * **paper** (`extrapolation = None`, or `n_points = 0`): the Bellman error
+//!   (46) at the current error only, the critic law of Kamalapurkar et al. (2015)
+//!   (spec item 13) and the actor law (47) (spec item 14);
+//! * **extrapolated** (`n_points > 0`): Bellman-error extrapolation at `N`
+//!   points drawn each step, the critic as least squares with forgetting in
+//!   information form, the actor following the critic, and an admissibility
+//!   guard (learning-notes).
+//!
+//! Policy (43) in wheel torques: `û = −½ R⁻¹ Gᵀ ∇ψ(e)ᵀ Ŵa`, `G = [0; M0⁻¹ B(φ)]`.
+//! Because `G R⁻¹ Gᵀ = diag(0, 0, 0, s)` for every φ, everything the critic
+//! needs (`G û`, `ûᵀRû`, `D1 Ŵa`) is computed in the 3-dim force space.
+
+use super::nominal::Nominal;
+use crate::basis::{grad_psi_t_times, grad_psi_times, psi, weights_to_P, Mat6, Weights, NW};
+use crate::dynamics::{State, Vec3, Wheels};
+use crate::error::{non_negative, positive, within, Error};
+use crate::riccati::ideal_weights;
+use crate::rng::Rng;
+use nalgebra::SMatrix;
+
+/// 21×21 matrix.
+pub type Mat21 = SMatrix<f64, NW, NW>;
+
+/// How the critic's continuous law is stepped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CriticStep {
+    /// Exact Sherman–Morrison step of the information form (spec item 13): stays
+    /// positive definite for any step.
+    SemiImplicit,
+    /// Forward Euler, for comparison: diverges once `Δt ηc / ν > 2`.
+    ExplicitEuler,
+}
+
+/// Actor–critic gains (Table 1 names). Defaults: Table 1, RISE-AC column.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AcGains {
+    /// `R = R I4` on wheel torques
+    pub R: f64,
+    /// diagonal of `Q` on `e` (6)
+    pub Q: [f64; 6],
+    /// discount γ (1/s)
+    pub gamma: f64,
+    /// critic rate ηc
+    pub eta_c: f64,
+    /// actor rate toward the critic ηa1
+    pub eta_a1: f64,
+    /// actor leakage ηa2
+    pub eta_a2: f64,
+    /// rate of the `D1` cross term of (47), ηa
+    pub eta_a: f64,
+    /// critic forgetting β
+    pub beta: f64,
+    /// normalisation ν of `ρ = 1 + ν ωᵀΓω`
+    pub nu: f64,
+    /// robust term `λM(z) = kM ‖e‖` (spec item 15)
+    pub k_M: f64,
+    /// initial `Γ = Gamma0 I`
+    pub Gamma0: f64,
+    /// `Γ` is frozen while `tr(Γ)/21` would exceed this
+    pub Gamma_max: f64,
+    /// include the `D1` cross term of (47)
+    pub cross_term: bool,
+    /// discretisation of the critic law
+    pub critic_step: CriticStep,
+}
+
+impl Default for AcGains {
+    fn default() -> Self {
+        Self::table1_rise_ac()
+    }
+}
+
+impl AcGains {
+    /// Table 1, RISE-AC RL (ηa = ηc, spec item 14).
+    pub fn table1_rise_ac() -> Self {
+        Self {
+            R: 1.0,
+            Q: [10.0; 6],
+            gamma: 0.5,
+            eta_c: 0.08,
+            eta_a1: 0.2,
+            eta_a2: 50.0,
+            eta_a: 0.08,
+            beta: 1e-3,
+            nu: 1e-3,
+            k_M: 1.0,
+            Gamma0: 1.0,
+            Gamma_max: 1e3,
+            cross_term: true,
+            critic_step: CriticStep::SemiImplicit,
+        }
+    }
+
+    /// Table 1, Robust-based RL.
+    pub fn table1_robust_rl() -> Self {
+        Self { gamma: 1e-3, eta_c: 2.3, eta_a1: 8.0, eta_a2: 1e-3, eta_a: 1e-3, ..Self::table1_rise_ac() }
+    }
+
+    /// Range checks.
+    pub fn validate(&self) -> Result<(), Error> {
+        positive("R", self.R)?;
+        for q in self.Q.iter() {
+            non_negative("Q", *q)?;
+        }
+        positive("gamma", self.gamma)?;
+        non_negative("eta_c", self.eta_c)?;
+        non_negative("eta_a1", self.eta_a1)?;
+        non_negative("eta_a2", self.eta_a2)?;
+        non_negative("eta_a", self.eta_a)?;
+        non_negative("beta", self.beta)?;
+        non_negative("nu", self.nu)?;
+        non_negative("k_M", self.k_M)?;
+        positive("Gamma0", self.Gamma0)?;
+        positive("Gamma_max", self.Gamma_max)?;
+        Ok(())
+    }
+}
+
+/// Settings of the extrapolated (learning) mode.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Extrapolation {
+    /// points drawn each step, N
+    pub n_points: usize,
+    /// half-width of the box for position errors (m, rad)
+    pub box_pos: f64,
+    /// half-width of the box for velocity errors (m/s, rad/s)
+    pub box_vel: f64,
+    /// draw around the current error instead of around zero
+    pub around_current: bool,
+    /// weight of the current point ηc1
+    pub eta_c1: f64,
+    /// weight of the extrapolated points ηc2
+    pub eta_c2: f64,
+    /// forgetting rate βΓ of the information matrix Λ (1/s)
+    pub forgetting: f64,
+    /// prior `Λ0 = prior I`
+    pub prior: f64,
+    /// normalisation `ρi = 1 + ν ωiᵀωi`
+    pub nu: f64,
+    /// refuse actor updates whose policy is not admissible
+    pub guard: bool,
+    /// the guard admits a policy when every eigenvalue of `A − D P(Ŵa)` has real
+    /// part below `−guard_margin` (0: strictly stabilising; `−γ/2`: the
+    /// discounted-cost test of the learning notes, which admits slow growth)
+    pub guard_margin: f64,
+    /// seed of the point generator
+    pub seed: u64,
+}
+
+impl Default for Extrapolation {
+    fn default() -> Self {
+        Self {
+            n_points: 21,
+            box_pos: 0.5,
+            box_vel: 0.5,
+            around_current: false,
+            eta_c1: 1.0,
+            eta_c2: 1.0,
+            forgetting: 5.0,
+            prior: 1e-6,
+            nu: 0.0,
+            guard: true,
+            guard_margin: 0.0,
+            seed: 0,
+        }
+    }
+}
+
+impl Extrapolation {
+    /// Range checks.
+    pub fn validate(&self) -> Result<(), Error> {
+        within("n_points", self.n_points as f64, 0.0, 10_000.0, "an integer in [0, 10000]")?;
+        positive("box_pos", self.box_pos)?;
+        positive("box_vel", self.box_vel)?;
+        non_negative("eta_c1", self.eta_c1)?;
+        non_negative("eta_c2", self.eta_c2)?;
+        non_negative("forgetting", self.forgetting)?;
+        positive("prior", self.prior)?;
+        non_negative("nu_ls", self.nu)?;
+        crate::error::finite("guard_margin", self.guard_margin)?;
+        Ok(())
+    }
+}
+
+/// What one update produced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AcOutput {
+    /// wheel torques `û` (N·m)
+    pub u: Wheels,
+    /// `B û` (generalised force)
+    pub F: Vec3,
+    /// Bellman error at the current error, before the update
+    pub bellman: f64,
+    /// the guard refused the actor update
+    pub rejected: bool,
+}
+
+/// Actor–critic state. Heap-free; about 8 kB.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ActorCritic {
+    /// gains
+    pub gains: AcGains,
+    /// learning mode, if any
+    pub extrapolation: Option<Extrapolation>,
+    nominal: Nominal,
+    dt: f64,
+    W_star: Weights,
+    Wc0: Weights,
+    Wa0: Weights,
+    /// critic weights Ŵc
+    pub Wc: Weights,
+    /// actor weights Ŵa
+    pub Wa: Weights,
+    Gamma: Mat21,
+    Lambda: Mat21,
+    rng: Rng,
+    /// actor updates the guard refused so far
+    pub rejections: u64,
+}
+
+/// Bellman pieces at one error `e` for the policy of `Wa`.
+struct Bellman {
+    omega: Weights,
+    cost: f64,
+}
+
+impl ActorCritic {
+    /// New actor–critic with initial weights `Wc0`, `Wa0` (use [`ActorCritic::ideal`] for `W*`).
+    pub fn new(
+        gains: AcGains,
+        extrapolation: Option<Extrapolation>,
+        nominal: Nominal,
+        dt: f64,
+        Wc0: Weights,
+        Wa0: Weights,
+    ) -> Result<Self, Error> {
+        gains.validate()?;
+        if let Some(x) = &extrapolation {
+            x.validate()?;
+        }
+        positive("dt", dt)?;
+        for w in Wc0.iter().chain(Wa0.iter()) {
+            crate::error::finite("initial weights", *w)?;
+        }
+        let W_star = Self::ideal(&gains, &nominal);
+        let seed = extrapolation.map(|x| x.seed).unwrap_or(0);
+        let prior = extrapolation.map(|x| x.prior).unwrap_or(1.0);
+        Ok(Self {
+            gains,
+            extrapolation,
+            nominal,
+            dt,
+            W_star,
+            Wc0,
+            Wa0,
+            Wc: Wc0,
+            Wa: Wa0,
+            Gamma: Mat21::identity() * gains.Gamma0,
+            Lambda: Mat21::identity() * prior,
+            rng: Rng::new(seed),
+            rejections: 0,
+        })
+    }
+
+    /// `W*` for these gains and this nominal model.
+    pub fn ideal(gains: &AcGains, nominal: &Nominal) -> Weights {
+        let s = [nominal.s[0], nominal.s[1], nominal.s[2]];
+        ideal_weights(&gains.Q, gains.k_M, &s, gains.gamma)
+    }
+
+    /// The ideal weights `W*`.
+    pub fn W_star(&self) -> &Weights {
+        &self.W_star
+    }
+
+    /// Current critic gain Γ (paper mode).
+    pub fn Gamma(&self) -> &Mat21 {
+        &self.Gamma
+    }
+
+    /// Back to the initial weights and gains.
+    pub fn reset(&mut self) {
+        self.Wc = self.Wc0;
+        self.Wa = self.Wa0;
+        self.Gamma = Mat21::identity() * self.gains.Gamma0;
+        self.Lambda = Mat21::identity() * self.extrapolation.map(|x| x.prior).unwrap_or(1.0);
+        self.rng = Rng::new(self.extrapolation.map(|x| x.seed).unwrap_or(0));
+        self.rejections = 0;
+    }
+
+    /// Velocity rows of `∇ψ(e)ᵀ W` (a generalised-momentum-like 3-vector).
+    #[inline]
+    fn grad_v(e: &State, W: &Weights) -> Vec3 {
+        let g = grad_psi_t_times(e, W);
+        Vec3::new(g[3], g[4], g[5])
+    }
+
+    /// `G û` as a 6-vector for the policy of `W` at `e`: `[0; −½ s ∘ (∇ψᵀW)_v]`.
+    #[inline]
+    fn G_u(&self, gv: &Vec3) -> State {
+        let a = -0.5 * self.nominal.s.component_mul(gv);
+        State::new(0.0, 0.0, 0.0, a[0], a[1], a[2])
+    }
+
+    /// `ω = ∇ψ(e)(A e + G û) − γ ψ(e)` and the instantaneous cost
+    /// `eᵀQe + λM² + ûᵀRû` for the policy of `Wa`.
+    #[inline]
+    fn bellman_at(&self, e: &State, Wa: &Weights) -> Bellman {
+        let gs = &self.gains;
+        let gv = Self::grad_v(e, Wa);
+        let Gu = self.G_u(&gv);
+        let edot = State::new(e[3], e[4], e[5], Gu[3], Gu[4], Gu[5]);
+        let omega = grad_psi_times(e, &edot) - psi(e) * gs.gamma;
+        let mut cost = 0.0;
+        for i in 0..6 {
+            cost += (gs.Q[i] + gs.k_M * gs.k_M) * e[i] * e[i];
+        }
+        // ûᵀRû = ¼ (∇ψᵀWa)ᵀ G R⁻¹ Gᵀ (∇ψᵀWa)
+        cost += 0.25 * gv.component_mul(&gv).dot(&self.nominal.s);
+        Bellman { omega, cost }
+    }
+
+    /// `û` in wheel torques and `B û`, for `Wa` at error `e` and heading `φ`.
+    #[inline]
+    pub fn policy(&self, e: &State, phi: f64) -> (Wheels, Vec3) {
+        let n = &self.nominal;
+        let gv = Self::grad_v(e, &self.Wa);
+        // û = −½ R⁻¹ Bᵀ M0⁻¹ gv  and  B û = −½ R⁻¹ (B Bᵀ) M0⁻¹ gv
+        let f = -0.5 / n.R * gv.component_div(&n.m);
+        let u = crate::dynamics::wheel_speeds(phi, n.r, n.L, &f);
+        let k = 4.0 / (n.r * n.r);
+        (u, Vec3::new(k * f[0], k * f[1], k * n.L * n.L * f[2]))
+    }
+
+    /// One step: policy at the current weights, then the critic and actor updates.
+    pub fn step(&mut self, e: &State, phi: f64) -> AcOutput {
+        let (u, F) = self.policy(e, phi);
+        let here = self.bellman_at(e, &self.Wa);
+        let bellman = here.cost + self.Wc.dot(&here.omega);
+        let rejected = match self.extrapolation {
+            Some(x) if x.n_points > 0 => self.update_extrapolated(e, &here, &x),
+            _ => {
+                self.update_paper(e, &here, bellman);
+                false
+            }
+        };
+        AcOutput { u, F, bellman, rejected }
+    }
+
+    /// Paper mode: Kamalapurkar et al. (2015) critic, actor (47).
+    fn update_paper(&mut self, e: &State, here: &Bellman, delta: f64) {
+        let gs = self.gains;
+        let kappa = self.dt * gs.eta_c;
+        let omega = &here.omega;
+        let Gw = self.Gamma * omega;
+        let s = omega.dot(&Gw);
+        let rho = 1.0 + gs.nu * s;
+        if kappa > 0.0 {
+            let new_Gamma = match gs.critic_step {
+                CriticStep::SemiImplicit => {
+                    self.Wc -= Gw * (kappa * delta / (rho + kappa * s));
+                    let f = 1.0 - kappa * gs.beta;
+                    let mut G = self.Gamma;
+                    G.ger(-kappa / (f * rho + kappa * s), &Gw, &Gw, 1.0);
+                    G / f
+                }
+                CriticStep::ExplicitEuler => {
+                    self.Wc -= Gw * (kappa * delta / rho);
+                    let mut G = self.Gamma * (1.0 + kappa * gs.beta);
+                    G.ger(-kappa / rho, &Gw, &Gw, 1.0);
+                    G
+                }
+            };
+            // Freeze Γ rather than let forgetting blow it up without excitation.
+            if new_Gamma.trace() <= gs.Gamma_max * NW as f64 {
+                self.Gamma = new_Gamma;
+            }
+        }
+        // Actor (47), semi-implicit in its linear part so any ηa1 + ηa2 is stable.
+        let h = self.dt;
+        let mut drive = self.Wc * gs.eta_a1;
+        if gs.cross_term && gs.eta_a > 0.0 {
+            let gv = Self::grad_v(e, &self.Wa);
+            let Gs = self.G_u(&gv) * -2.0; // [0; s ∘ gv]
+            let D1_Wa = grad_psi_times(e, &Gs);
+            drive += D1_Wa * (0.25 * gs.eta_a * omega.dot(&self.Wc) / rho);
+        }
+        self.Wa = (self.Wa + drive * h) / (1.0 + h * (gs.eta_a1 + gs.eta_a2));
+    }
+
+    /// Learning mode: least-squares critic with extrapolation, actor toward the critic, guard.
+    fn update_extrapolated(&mut self, e: &State, here: &Bellman, x: &Extrapolation) -> bool {
+        let gs = self.gains;
+        let h = self.dt;
+        let mut Phi = Mat21::zeros();
+        let mut b = Weights::zeros();
+        let rho0 = 1.0 + x.nu * here.omega.norm_squared();
+        Phi.ger(x.eta_c1 / rho0, &here.omega, &here.omega, 1.0);
+        b += here.omega * (x.eta_c1 * here.cost / rho0);
+        let w = x.eta_c2 / x.n_points as f64;
+        for _ in 0..x.n_points {
+            let mut ei = State::zeros();
+            for k in 0..6 {
+                let half = if k < 3 { x.box_pos } else { x.box_vel };
+                let centre = if x.around_current { e[k] } else { 0.0 };
+                ei[k] = centre + self.rng.uniform_in(-half, half);
+            }
+            let bi = self.bellman_at(&ei, &self.Wa);
+            let rho = 1.0 + x.nu * bi.omega.norm_squared();
+            Phi.ger(w / rho, &bi.omega, &bi.omega, 1.0);
+            b += bi.omega * (w * bi.cost / rho);
+        }
+        // Backward Euler: (Λ + hΦ) ΔW = −h (Φ Ŵc + b).
+        let rhs = (Phi * self.Wc + b) * h;
+        if let Some(chol) = (self.Lambda + Phi * h).cholesky() {
+            self.Wc -= chol.solve(&rhs);
+        }
+        self.Lambda = self.Lambda * (1.0 - h * x.forgetting) + Phi * h;
+        // Actor follows the critic.
+        let mut drive = self.Wc * gs.eta_a1;
+        if gs.cross_term && gs.eta_a > 0.0 {
+            let gv = Self::grad_v(e, &self.Wa);
+            let Gs = self.G_u(&gv) * -2.0;
+            let rho = 1.0 + gs.nu * here.omega.norm_squared();
+            drive += grad_psi_times(e, &Gs) * (0.25 * gs.eta_a * here.omega.dot(&self.Wc) / rho);
+        }
+        let candidate = (self.Wa + drive * h) / (1.0 + h * (gs.eta_a1 + gs.eta_a2));
+        if x.guard && !self.admissible(&candidate) {
+            self.rejections += 1;
+            return true;
+        }
+        self.Wa = candidate;
+        false
+    }
+
+    /// The closed loop `A − D P(Wa)` of the policy of `Wa` on the nominal error
+    /// dynamics (`G û = −G R⁻¹ Gᵀ P e = −D P e`).
+    pub fn closed_loop(&self, Wa: &Weights) -> Mat6 {
+        let P = weights_to_P(Wa);
+        let mut Acl = Mat6::zeros();
+        for i in 0..3 {
+            Acl[(i, i + 3)] = 1.0;
+            for j in 0..6 {
+                Acl[(i + 3, j)] = -self.nominal.s[i] * P[(i + 3, j)];
+            }
+        }
+        Acl
+    }
+
+    /// Is the policy of `Wa` admissible: every eigenvalue of `A − D P(Wa)` with
+    /// real part below `−guard_margin`?
+    pub fn admissible(&self, Wa: &Weights) -> bool {
+        let margin = self.extrapolation.map(|x| x.guard_margin).unwrap_or(0.0);
+        let Acl = self.closed_loop(Wa);
+        match nalgebra::linalg::Schur::try_new(Acl, 1e-12, 200) {
+            Some(schur) => schur.complex_eigenvalues().iter().all(|l| l.re < -margin),
+            None => false,
+        }
+    }
+}

@@ -1,0 +1,72 @@
+//! Computed torque: nominal-model feedback linearisation with PD gains,
+//! `F = M0 (q̈r + Kd ė1 + Kp e1) + C0 q̇` with `C0 = 0`, `e1 = qr − q`, `τ = B⁺ F`.
+
+use super::{saturate, Controller, Nominal, StepInfo};
+use crate::dynamics::{allocate, State, Vec3};
+use crate::error::{non_negative, positive, Error};
+use crate::reference::Reference;
+
+/// PD gains (1/s², 1/s per channel). Default `ωn = 5.5 rad/s`, `ζ = 1`, near the
+/// stiffness RISE-AC's proportional part gives (`(ks + 1) λ1 / m11 ≈ 29 s⁻²`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PdGains {
+    /// Kp
+    pub Kp: Vec3,
+    /// Kd
+    pub Kd: Vec3,
+}
+
+impl Default for PdGains {
+    fn default() -> Self {
+        Self { Kp: Vec3::new(30.0, 30.0, 30.0), Kd: Vec3::new(11.0, 11.0, 11.0) }
+    }
+}
+
+/// The computed-torque controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ComputedTorque {
+    /// gains
+    pub gains: PdGains,
+    reference: Reference,
+    nominal: Nominal,
+    torque_limit: f64,
+}
+
+impl ComputedTorque {
+    /// New controller (`torque_limit = ∞` for none).
+    pub fn new(gains: PdGains, reference: Reference, nominal: Nominal, torque_limit: f64) -> Result<Self, Error> {
+        for k in gains.Kp.iter() {
+            non_negative("Kp", *k)?;
+        }
+        for k in gains.Kd.iter() {
+            non_negative("Kd", *k)?;
+        }
+        reference.validate()?;
+        if torque_limit.is_finite() {
+            positive("torque_limit", torque_limit)?;
+        }
+        Ok(Self { gains, reference, nominal, torque_limit })
+    }
+}
+
+impl Controller for ComputedTorque {
+    fn step(&mut self, t: f64, x: &State) -> StepInfo {
+        let r = self.reference.eval(t);
+        let q = Vec3::new(x[0], x[1], x[2]);
+        let qd = Vec3::new(x[3], x[4], x[5]);
+        let e1 = r.q - q;
+        let e1d = r.qd - qd;
+        let F_ff = self.nominal.M0_mul(&r.qdd);
+        let F_fb = self.nominal.M0_mul(&(self.gains.Kd.component_mul(&e1d) + self.gains.Kp.component_mul(&e1)));
+        let tau = saturate(&allocate(x[2], self.nominal.r, self.nominal.L, &(F_ff + F_fb)), self.torque_limit);
+        StepInfo {
+            tau,
+            F_ff,
+            F_rl: F_fb,
+            e: State::new(-e1[0], -e1[1], -e1[2], -e1d[0], -e1d[1], -e1d[2]),
+            ..Default::default()
+        }
+    }
+
+    fn reset(&mut self) {}
+}

@@ -1,0 +1,69 @@
+//! Controllers: one trait, a breakdown per step, and the paper's controllers,
+//! their ablations and a classic baseline.
+//!
+//! | name | feed-forward `τr` | RISE `χ` | RL policy |
+//! |---|---|---|---|
+//! | `rise_ac` | ✓ | ✓ | actor–critic, RISE-AC gains |
+//! | `robust_rl` | ✓ | – | actor–critic, baseline gains |
+//! | `ac_only` | ✓ | – | actor–critic, RISE-AC gains |
+//! | `rise_only` | ✓ | ✓ | – |
+//! | `rise_lqr` | ✓ | ✓ | fixed `W*` |
+//! | `lqr` | ✓ | – | fixed `W*` |
+//! | `computed_torque` | nominal `M0 (q̈r + Kd ė + Kp e)` | – | – |
+
+pub mod actor_critic;
+pub mod computed_torque;
+pub mod nominal;
+pub mod rise;
+pub mod spec;
+pub mod tracker;
+
+use crate::basis::Weights;
+use crate::dynamics::{State, Vec3, Wheels};
+
+pub use actor_critic::{AcGains, ActorCritic, CriticStep, Extrapolation};
+pub use computed_torque::{ComputedTorque, PdGains};
+pub use nominal::Nominal;
+pub use rise::{Rise, RiseGains};
+pub use spec::{AnyController, ControllerSpec, InitialWeights, Kind};
+pub use tracker::{Policy, Tracker};
+
+/// What one controller step produced, term by term (generalised forces in N, N, N·m).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepInfo {
+    /// wheel torques commanded (N·m), after saturation
+    pub tau: Wheels,
+    /// feed-forward `τr` as a generalised force
+    pub F_ff: Vec3,
+    /// RL policy `B û` as a generalised force
+    pub F_rl: Vec3,
+    /// RISE term `χ`
+    pub chi: Vec3,
+    /// tracking error `e = x − xr`
+    pub e: State,
+    /// Bellman error δ at the current state (0 without a critic)
+    pub bellman: f64,
+    /// the admissibility guard refused this step's actor update
+    pub guard_rejected: bool,
+}
+
+/// A tracking controller: measured state and time in, wheel torques out.
+pub trait Controller {
+    /// One control step at time `t` (s) from the measured state `x`; the step
+    /// length was fixed at construction.
+    fn step(&mut self, t: f64, x: &State) -> StepInfo;
+
+    /// `(Ŵc, Ŵa)` for controllers that learn or hold weights.
+    fn weights(&self) -> Option<(&Weights, &Weights)> {
+        None
+    }
+
+    /// Back to the initial internal state.
+    fn reset(&mut self);
+}
+
+/// Clip each wheel torque to `±limit` (no-op for `limit = ∞`).
+#[inline]
+pub fn saturate(tau: &Wheels, limit: f64) -> Wheels {
+    tau.map(|t| if t > limit { limit } else if t < -limit { -limit } else { t })
+}

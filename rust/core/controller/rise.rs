@@ -1,0 +1,78 @@
+//! The RISE term of eq. (19) (spec item 16), a 3-channel generalised force:
+//! `e1 = qr − q`, `e2 = ė1 + λ1 e1`,
+//! `χ(t) = (ks + 1)(e2(t) − e2(0)) + ∫0^t [(ks + 1) λ2 e2 + β1 sgn(e2)] dτ`.
+//! The integral is a left Riemann sum at the control step (the integrand at
+//! step k enters χ from step k + 1), which keeps χ(0) = 0 exactly.
+
+use crate::dynamics::Vec3;
+use crate::error::{non_negative, positive, Error};
+use crate::math::sgn;
+
+/// RISE gains, Table 1 as default.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RiseGains {
+    /// λ1 (diagonal, 1/s)
+    pub lambda1: Vec3,
+    /// λ2 (1/s)
+    pub lambda2: f64,
+    /// β1 (N, N·m)
+    pub beta1: f64,
+    /// ks (N·s/m)
+    pub ks: f64,
+}
+
+impl Default for RiseGains {
+    fn default() -> Self {
+        Self { lambda1: Vec3::new(4.0, 4.0, 4.0), lambda2: 50.0, beta1: 6.0, ks: 100.0 }
+    }
+}
+
+impl RiseGains {
+    /// Range checks.
+    pub fn validate(&self) -> Result<(), Error> {
+        for l in self.lambda1.iter() {
+            positive("lambda1", *l)?;
+        }
+        non_negative("lambda2", self.lambda2)?;
+        non_negative("beta1", self.beta1)?;
+        non_negative("ks", self.ks)?;
+        Ok(())
+    }
+}
+
+/// RISE state: `e2(0)` and the running integral.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rise {
+    /// gains
+    pub gains: RiseGains,
+    dt: f64,
+    e2_0: Option<Vec3>,
+    integral: Vec3,
+}
+
+impl Rise {
+    /// New RISE term for step `dt`.
+    pub fn new(gains: RiseGains, dt: f64) -> Result<Self, Error> {
+        gains.validate()?;
+        positive("dt", dt)?;
+        Ok(Self { gains, dt, e2_0: None, integral: Vec3::zeros() })
+    }
+
+    /// χ at this step from `e1 = qr − q`, `ė1 = q̇r − q̇`.
+    #[inline]
+    pub fn step(&mut self, e1: &Vec3, e1_dot: &Vec3) -> Vec3 {
+        let g = &self.gains;
+        let e2 = e1_dot + g.lambda1.component_mul(e1);
+        let e2_0 = *self.e2_0.get_or_insert(e2);
+        let k = g.ks + 1.0;
+        let chi = (e2 - e2_0) * k + self.integral;
+        self.integral += (e2 * (k * g.lambda2) + e2.map(sgn) * g.beta1) * self.dt;
+        chi
+    }
+
+    /// Forget `e2(0)` and the integral.
+    pub fn reset(&mut self) {
+        self.e2_0 = None;
+        self.integral = Vec3::zeros();
+    }
+}

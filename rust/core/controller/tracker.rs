@@ -1,0 +1,105 @@
+//! Feed-forward + optional RISE + an RL policy (learning, fixed or none): the
+//! shape shared by `rise_ac`, `robust_rl`, `ac_only`, `rise_only`, `rise_lqr`, `lqr`.
+//!
+//! Per step (docs/algorithm.md): reference (15) → errors → `τr` (17) → RISE (19)
+//! → policy (43) → Bellman error (46) and updates → `τ = B⁺(τr + χ) + û` (44).
+
+use super::{saturate, ActorCritic, Controller, Nominal, Rise, StepInfo};
+use crate::basis::{grad_psi_t_times, Weights};
+use crate::dynamics::{allocate, wheel_speeds, State, Vec3};
+use crate::error::{positive, Error};
+use crate::reference::Reference;
+
+/// The RL part of a [`Tracker`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum Policy {
+    /// none
+    None,
+    /// fixed weights (e.g. `W*`): `û = −½ R⁻¹ Gᵀ ∇ψᵀ W`; `(W, W)` are reported as (Ŵc, Ŵa)
+    Fixed(Weights, Weights),
+    /// the online actor–critic
+    Learning(ActorCritic),
+}
+
+/// Feed-forward + RISE + RL.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tracker {
+    reference: Reference,
+    nominal: Nominal,
+    /// RISE term, if any
+    pub rise: Option<Rise>,
+    /// RL part
+    pub policy: Policy,
+    torque_limit: f64,
+}
+
+impl Tracker {
+    /// New tracker (`torque_limit = ∞` for none).
+    pub fn new(reference: Reference, nominal: Nominal, rise: Option<Rise>, policy: Policy, torque_limit: f64) -> Result<Self, Error> {
+        reference.validate()?;
+        if torque_limit.is_finite() {
+            positive("torque_limit", torque_limit)?;
+        }
+        Ok(Self { reference, nominal, rise, policy, torque_limit })
+    }
+
+    /// The reference.
+    pub fn reference(&self) -> &Reference {
+        &self.reference
+    }
+}
+
+impl Controller for Tracker {
+    #[inline]
+    fn step(&mut self, t: f64, x: &State) -> StepInfo {
+        let n = self.nominal;
+        let phi = x[2];
+        let r = self.reference.eval(t);
+        let e = State::new(
+            x[0] - r.q[0],
+            x[1] - r.q[1],
+            x[2] - r.q[2],
+            x[3] - r.qd[0],
+            x[4] - r.qd[1],
+            x[5] - r.qd[2],
+        );
+        // (17) with the nominal model: g⁺(xr)(hr − f) = M0 q̈r (C0 = 0).
+        let F_ff = n.M0_mul(&r.qdd);
+        let chi = match &mut self.rise {
+            Some(rise) => rise.step(&Vec3::new(-e[0], -e[1], -e[2]), &Vec3::new(-e[3], -e[4], -e[5])),
+            None => Vec3::zeros(),
+        };
+        let (u, F_rl, bellman, guard_rejected) = match &mut self.policy {
+            Policy::None => (Default::default(), Vec3::zeros(), 0.0, false),
+            Policy::Fixed(_, Wa) => {
+                let g = grad_psi_t_times(&e, Wa);
+                let f = Vec3::new(g[3], g[4], g[5]).component_div(&n.m) * (-0.5 / n.R);
+                let k = 4.0 / (n.r * n.r);
+                (wheel_speeds(phi, n.r, n.L, &f), Vec3::new(k * f[0], k * f[1], k * n.L * n.L * f[2]), 0.0, false)
+            }
+            Policy::Learning(ac) => {
+                let o = ac.step(&e, phi);
+                (o.u, o.F, o.bellman, o.rejected)
+            }
+        };
+        let tau = saturate(&(allocate(phi, n.r, n.L, &(F_ff + chi)) + u), self.torque_limit);
+        StepInfo { tau, F_ff, F_rl, chi, e, bellman, guard_rejected }
+    }
+
+    fn weights(&self) -> Option<(&Weights, &Weights)> {
+        match &self.policy {
+            Policy::None => None,
+            Policy::Fixed(wc, wa) => Some((wc, wa)),
+            Policy::Learning(ac) => Some((&ac.Wc, &ac.Wa)),
+        }
+    }
+
+    fn reset(&mut self) {
+        if let Some(r) = &mut self.rise {
+            r.reset();
+        }
+        if let Policy::Learning(ac) = &mut self.policy {
+            ac.reset();
+        }
+    }
+}

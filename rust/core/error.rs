@@ -1,0 +1,106 @@
+//! The one error type of the core; the bindings map it to Python exceptions.
+
+use core::fmt;
+
+/// Everything the core can refuse or detect.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Error {
+    /// A parameter outside its valid range (`name` is the user-facing field name).
+    InvalidParameter {
+        /// field name as the user spells it
+        name: &'static str,
+        /// the offending value (NaN where it was not a number)
+        value: f64,
+        /// the valid range, in words
+        expected: &'static str,
+    },
+    /// The COM left the support rectangle `|cx| < a`, `|cy| < b` of eq. (3).
+    ComOutsideFootprint {
+        /// time (s) at which it was found
+        t: f64,
+        /// COM x (m)
+        cx: f64,
+        /// COM y (m)
+        cy: f64,
+        /// half wheelbase a (m)
+        a: f64,
+        /// half track b (m)
+        b: f64,
+    },
+    /// The mass profile made the body mass non-positive.
+    NonPositiveMass {
+        /// time (s)
+        t: f64,
+        /// body mass (kg)
+        mb: f64,
+    },
+    /// A state, torque or weight became non-finite or absurdly large.
+    Diverged {
+        /// simulated time (s) of the last finite sample
+        t: f64,
+        /// step index
+        step: usize,
+        /// what went bad
+        quantity: &'static str,
+    },
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Error::InvalidParameter { name, value, expected } => {
+                write!(f, "{name} must be {expected} (got {value})")
+            }
+            Error::ComOutsideFootprint { t, cx, cy, a, b } => write!(
+                f,
+                "com = ({cx:.4}, {cy:.4}) m at t = {t:.4} s is outside the support rectangle \
+                 |cx| < a = {a}, |cy| < b = {b} (eq. 3)"
+            ),
+            Error::NonPositiveMass { t, mb } => {
+                write!(f, "mass profile gives mb = {mb} kg at t = {t:.4} s; it must stay > 0")
+            }
+            Error::Diverged { t, step, quantity } => write!(
+                f,
+                "simulation diverged: {quantity} became non-finite or exceeded 1e6 at step {step} (t = {t:.4} s)"
+            ),
+        }
+    }
+}
+
+impl core::error::Error for Error {}
+
+/// Check `value` is finite and `> 0`.
+pub fn positive(name: &'static str, value: f64) -> Result<(), Error> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::InvalidParameter { name, value, expected: "finite and > 0" })
+    }
+}
+
+/// Check `value` is finite and `>= 0`.
+pub fn non_negative(name: &'static str, value: f64) -> Result<(), Error> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::InvalidParameter { name, value, expected: "finite and >= 0" })
+    }
+}
+
+/// Check `value` is finite.
+pub fn finite(name: &'static str, value: f64) -> Result<(), Error> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::InvalidParameter { name, value, expected: "finite" })
+    }
+}
+
+/// Check `lo <= value <= hi`.
+pub fn within(name: &'static str, value: f64, lo: f64, hi: f64, expected: &'static str) -> Result<(), Error> {
+    if value.is_finite() && value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(Error::InvalidParameter { name, value, expected })
+    }
+}

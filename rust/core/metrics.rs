@@ -1,0 +1,208 @@
+//! Metrics of a run, accumulated online (spec item 18).
+//!
+//! * RMSE per channel `sqrt(mean_k e_k²)` over all samples, and over `t ≥ t_steady`;
+//! * effort `H = Σ_k Σ_i |τ_i,k| Δt` (N·m·s, the torques are held over each step)
+//!   and `Σ_k ‖τ_k‖₂ Δt`; peak `max |τ_i|`;
+//! * weight settle time: the first sample after which both `Ŵc` and `Ŵa` stay
+//!   within 5 % of their final norm around their final value (on a 10 ms trace);
+//! * weight errors `‖Ŵ − W*‖/‖W*‖`, final, and the times after which they stay
+//!   below 5 % and 1 %.
+
+use crate::basis::Weights;
+use crate::controller::StepInfo;
+
+/// Time from which the error counts as steady (s).
+pub const T_STEADY: f64 = 20.0;
+/// Band of the settle time (fraction of the final norm).
+pub const SETTLE_BAND: f64 = 0.05;
+
+/// Metrics of one run. NaN where not applicable (no weights).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Metrics {
+    /// RMSE of x, y (m) and φ (rad) over the run
+    pub rmse: [f64; 3],
+    /// RMSE over t ≥ 20 s (over the whole run if it is shorter)
+    pub rmse_steady: [f64; 3],
+    /// max |error| over the run
+    pub max_error: [f64; 3],
+    /// max |error| over t ≥ 20 s
+    pub max_error_steady: [f64; 3],
+    /// ∫ Σ|τi| dt (N·m·s)
+    pub effort: f64,
+    /// ∫ ‖τ‖₂ dt (N·m·s)
+    pub effort_l2: f64,
+    /// max |τi| (N·m)
+    pub peak_torque: f64,
+    /// time after which the weights stay within 5 % of their final value (s)
+    pub weight_settle_time: f64,
+    /// final ‖Ŵc − W*‖/‖W*‖
+    pub critic_error: f64,
+    /// final ‖Ŵa − W*‖/‖W*‖
+    pub actor_error: f64,
+    /// time after which the critic error stays below 5 % (s; ∞ if it ends above)
+    pub critic_below_5pct: f64,
+    /// … below 1 %
+    pub critic_below_1pct: f64,
+    /// time after which the actor error stays below 5 %
+    pub actor_below_5pct: f64,
+    /// … below 1 %
+    pub actor_below_1pct: f64,
+    /// actor updates refused by the guard
+    pub guard_rejections: f64,
+    /// number of samples
+    pub samples: f64,
+}
+
+/// Running sums.
+#[derive(Debug, Clone)]
+pub struct MetricsAccumulator {
+    dt: f64,
+    t_steady: f64,
+    n: usize,
+    sq: [f64; 3],
+    sq_steady: [f64; 3],
+    n_steady: usize,
+    max: [f64; 3],
+    max_steady: [f64; 3],
+    effort: f64,
+    effort_l2: f64,
+    peak: f64,
+    W_star: Option<Weights>,
+    last_above: [f64; 4],
+    final_err: [f64; 2],
+    trace: Vec<(f64, Weights, Weights)>,
+    decimate: usize,
+    rejections: usize,
+    has_w: bool,
+}
+
+impl MetricsAccumulator {
+    /// For a run of `n` steps of `dt`.
+    pub fn new(n: usize, dt: f64, W_star: Option<Weights>, has_w: bool) -> Self {
+        let duration = n as f64 * dt;
+        let decimate = ((0.01 / dt).round() as usize).max(1);
+        Self {
+            dt,
+            t_steady: if duration > T_STEADY { T_STEADY } else { 0.0 },
+            n: 0,
+            sq: [0.0; 3],
+            sq_steady: [0.0; 3],
+            n_steady: 0,
+            max: [0.0; 3],
+            max_steady: [0.0; 3],
+            effort: 0.0,
+            effort_l2: 0.0,
+            peak: 0.0,
+            W_star,
+            last_above: [0.0; 4],
+            final_err: [f64::NAN; 2],
+            trace: if has_w { Vec::with_capacity(n / decimate + 2) } else { Vec::new() },
+            decimate,
+            rejections: 0,
+            has_w,
+        }
+    }
+
+    /// Add sample k (at time t).
+    #[inline]
+    pub fn push(&mut self, t: f64, info: &StepInfo, weights: Option<(&Weights, &Weights)>) {
+        let k = self.n;
+        self.n += 1;
+        let steady = t >= self.t_steady - 1e-12;
+        for i in 0..3 {
+            let e = info.e[i];
+            self.sq[i] += e * e;
+            self.max[i] = self.max[i].max(e.abs());
+            if steady {
+                self.sq_steady[i] += e * e;
+                self.max_steady[i] = self.max_steady[i].max(e.abs());
+            }
+        }
+        if steady {
+            self.n_steady += 1;
+        }
+        // The last sample's torque is not held over a step.
+        let tau = &info.tau;
+        self.peak = self.peak.max(tau.amax());
+        self.effort += tau.abs().sum() * self.dt;
+        self.effort_l2 += tau.norm() * self.dt;
+        if info.guard_rejected {
+            self.rejections += 1;
+        }
+        if let Some((wc, wa)) = weights {
+            if let Some(ws) = &self.W_star {
+                let norm = ws.norm().max(1e-300);
+                let ec = (wc - ws).norm() / norm;
+                let ea = (wa - ws).norm() / norm;
+                self.final_err = [ec, ea];
+                let thresholds = [(ec, 0.05), (ec, 0.01), (ea, 0.05), (ea, 0.01)];
+                for (slot, (err, th)) in self.last_above.iter_mut().zip(thresholds) {
+                    if err >= th || err.is_nan() {
+                        *slot = t + self.dt;
+                    }
+                }
+            }
+            if k % self.decimate == 0 {
+                self.trace.push((t, *wc, *wa));
+            }
+        }
+    }
+
+    /// Undo the effort of the final sample (its torque is not applied over a step).
+    fn final_effort(&self, last: Option<&StepInfo>) -> (f64, f64) {
+        match last {
+            Some(i) => (self.effort - i.tau.abs().sum() * self.dt, self.effort_l2 - i.tau.norm() * self.dt),
+            None => (self.effort, self.effort_l2),
+        }
+    }
+
+    /// The metrics.
+    pub fn finish(self) -> Metrics {
+        self.finish_with_last(None)
+    }
+
+    /// The metrics, excluding the effort of `last` (the sample at t = T).
+    pub fn finish_with_last(self, last: Option<&StepInfo>) -> Metrics {
+        let (effort, effort_l2) = self.final_effort(last);
+        let n = self.n.max(1) as f64;
+        let ns = self.n_steady.max(1) as f64;
+        let nan = f64::NAN;
+        let settle = if self.has_w { settle_time(&self.trace) } else { nan };
+        let end = self.n as f64 * self.dt;
+        let below = |v: f64| if self.W_star.is_none() { nan } else if v > end - 0.5 * self.dt { f64::INFINITY } else { v };
+        Metrics {
+            rmse: self.sq.map(|s| (s / n).sqrt()),
+            rmse_steady: self.sq_steady.map(|s| (s / ns).sqrt()),
+            max_error: self.max,
+            max_error_steady: self.max_steady,
+            effort,
+            effort_l2,
+            peak_torque: self.peak,
+            weight_settle_time: settle,
+            critic_error: self.final_err[0],
+            actor_error: self.final_err[1],
+            critic_below_5pct: below(self.last_above[0]),
+            critic_below_1pct: below(self.last_above[1]),
+            actor_below_5pct: below(self.last_above[2]),
+            actor_below_1pct: below(self.last_above[3]),
+            guard_rejections: self.rejections as f64,
+            samples: self.n as f64,
+        }
+    }
+}
+
+/// First trace time after which both weight vectors stay within
+/// [`SETTLE_BAND`] of their final norm around their final value.
+fn settle_time(trace: &[(f64, Weights, Weights)]) -> f64 {
+    let Some((_, wc_end, wa_end)) = trace.last() else { return f64::NAN };
+    let tol_c = SETTLE_BAND * wc_end.norm().max(1e-12);
+    let tol_a = SETTLE_BAND * wa_end.norm().max(1e-12);
+    let mut t_settle = trace[0].0;
+    for (i, (_, wc, wa)) in trace.iter().enumerate().rev() {
+        if (wc - wc_end).norm() > tol_c || (wa - wa_end).norm() > tol_a {
+            t_settle = trace.get(i + 1).map(|s| s.0).unwrap_or(trace[i].0);
+            break;
+        }
+    }
+    t_settle
+}

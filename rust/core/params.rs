@@ -1,0 +1,79 @@
+//! Robot parameters (Section 4.1 of the paper as defaults).
+
+use crate::error::{positive, Error};
+
+/// Which yaw inertia `m33` to use (spec item 3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InertiaModel {
+    /// `Ib + mb|c|² + 4 mw (a² + b²) + 4 (Iw/r²) L²`: wheel masses at their positions.
+    Exact,
+    /// The paper's printed `mb|c|² + Ib + 8 (mw + Iw/r²) l² sin²(π/4 − α) = … + 4 (mw + Iw/r²) L²`.
+    Paper,
+}
+
+/// Physical parameters, SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotParams {
+    /// body mass mb (kg)
+    pub mb: f64,
+    /// mass of one wheel mw (kg)
+    pub mw: f64,
+    /// half wheelbase a (m): wheels at x = ±a
+    pub a: f64,
+    /// half track b (m): wheels at y = ±b
+    pub b: f64,
+    /// wheel radius r (m)
+    pub r: f64,
+    /// body yaw inertia about its COM, Ib (kg·m²)
+    pub Ib: f64,
+    /// wheel spin inertia Iw (kg·m²)
+    pub Iw: f64,
+    /// gravity g (m/s²)
+    pub g: f64,
+    /// which m33
+    pub m33: InertiaModel,
+}
+
+impl Default for RobotParams {
+    fn default() -> Self {
+        Self { mb: 12.0, mw: 0.313, a: 0.2, b: 0.3, r: 0.0508, Ib: 0.5, Iw: 4.0378e-4, g: 9.8, m33: InertiaModel::Exact }
+    }
+}
+
+impl RobotParams {
+    /// Reject non-positive or non-finite values, naming the field.
+    pub fn validate(&self) -> Result<(), Error> {
+        positive("mb", self.mb)?;
+        positive("mw", self.mw)?;
+        positive("a", self.a)?;
+        positive("b", self.b)?;
+        positive("r", self.r)?;
+        positive("Ib", self.Ib)?;
+        positive("Iw", self.Iw)?;
+        positive("g", self.g)?;
+        Ok(())
+    }
+
+    /// Yaw lever arm `L = a + b` (= `√2 l sin(π/4 − α)` of eq. 6, spec item 2).
+    #[inline]
+    pub fn L(&self) -> f64 {
+        self.a + self.b
+    }
+
+    /// Translational inertia `m11 = m22 = mb + 4 (mw + Iw/r²)` for body mass `mb`.
+    #[inline]
+    pub fn m11(&self, mb: f64) -> f64 {
+        mb + 4.0 * (self.mw + self.Iw / (self.r * self.r))
+    }
+
+    /// Yaw inertia `m33` for body mass `mb` and squared COM offset `c2 = |c|²`.
+    #[inline]
+    pub fn m33(&self, mb: f64, c2: f64) -> f64 {
+        let L = self.L();
+        let spin = 4.0 * self.Iw / (self.r * self.r) * L * L;
+        match self.m33 {
+            InertiaModel::Exact => self.Ib + mb * c2 + 4.0 * self.mw * (self.a * self.a + self.b * self.b) + spin,
+            InertiaModel::Paper => self.Ib + mb * c2 + 4.0 * self.mw * L * L + spin,
+        }
+    }
+}

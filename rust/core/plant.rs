@@ -1,0 +1,168 @@
+//! The plant: eq. (4) with the wheel–ground model, integrated by fixed-step RK4
+//! with the wheel torques held over each step.
+
+use crate::dynamics::{coriolis, com_motion, generalised_force, wheel_speeds, MassMatrix, State, Vec2, Vec3, Wheels};
+use crate::error::Error;
+use crate::params::RobotParams;
+use crate::wheel_ground::{friction_torques, normal_loads, slip_ratios, WheelGround};
+
+/// What the plant is made of.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantConfig {
+    /// rigid-body parameters
+    pub params: RobotParams,
+    /// slip and friction
+    pub wheel_ground: WheelGround,
+    /// include the `ċ`, `c̈` terms of a moving COM (spec item 5)
+    pub com_dynamics: bool,
+}
+
+impl PlantConfig {
+    /// The ideal plant of eq. (4) with `D = 0`.
+    pub fn ideal(params: RobotParams) -> Self {
+        Self { params, wheel_ground: WheelGround::none(), com_dynamics: true }
+    }
+}
+
+/// Exogenous inputs at one instant: the COM path, the body mass and the slip level.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Exo {
+    /// COM in the body frame (m)
+    pub c: Vec2,
+    /// its rate (m/s)
+    pub cd: Vec2,
+    /// its acceleration (m/s²)
+    pub cdd: Vec2,
+    /// body mass incl. payload (kg)
+    pub mb: f64,
+    /// slip level ρ0(t)
+    pub rho0: f64,
+}
+
+impl Exo {
+    /// A fixed COM, no slip.
+    pub fn fixed_com(cx: f64, cy: f64, mb: f64) -> Self {
+        Self { c: Vec2::new(cx, cy), cd: Vec2::zeros(), cdd: Vec2::zeros(), mb, rho0: 0.0 }
+    }
+}
+
+/// Per-wheel quantities at one instant, for logging.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WheelDiagnostics {
+    /// normal loads (N)
+    pub loads: Wheels,
+    /// slip ratios
+    pub slip: Wheels,
+    /// torques that reach the ground (N·m)
+    pub tau_eff: Wheels,
+}
+
+/// The plant. Every method is heap-free.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plant {
+    cfg: PlantConfig,
+    M0: MassMatrix,
+}
+
+impl Plant {
+    /// Validated plant.
+    pub fn new(cfg: PlantConfig) -> Result<Self, Error> {
+        cfg.params.validate()?;
+        cfg.wheel_ground.validate()?;
+        Ok(Self { cfg, M0: MassMatrix::nominal(&cfg.params, cfg.params.mb) })
+    }
+
+    /// Parameters.
+    pub fn params(&self) -> &RobotParams {
+        &self.cfg.params
+    }
+
+    /// Configuration.
+    pub fn config(&self) -> &PlantConfig {
+        &self.cfg
+    }
+
+    /// Refuse a COM outside the support rectangle of eq. (3) or a non-positive mass.
+    pub fn check_exo(&self, t: f64, exo: &Exo) -> Result<(), Error> {
+        let p = &self.cfg.params;
+        let (cx, cy) = (exo.c[0], exo.c[1]);
+        if !(cx.abs_lt(p.a) && cy.abs_lt(p.b)) {
+            return Err(Error::ComOutsideFootprint { t, cx, cy, a: p.a, b: p.b });
+        }
+        if !(exo.mb > 0.0 && exo.mb.is_finite()) {
+            return Err(Error::NonPositiveMass { t, mb: exo.mb });
+        }
+        Ok(())
+    }
+
+    /// Wheel loads, slip and the torques that reach the ground.
+    #[inline]
+    pub fn wheels(&self, x: &State, tau: &Wheels, tau_ext: &Wheels, exo: &Exo) -> WheelDiagnostics {
+        let p = &self.cfg.params;
+        let wg = &self.cfg.wheel_ground;
+        let loads = normal_loads(p, &exo.c, exo.mb);
+        let slip = if wg.slip { slip_ratios(&loads, exo.rho0, wg.rho_max) } else { Wheels::zeros() };
+        let mut tau_eff = tau.component_mul(&(Wheels::repeat(1.0) - slip)) + tau_ext;
+        if wg.mu_roll != 0.0 || wg.b_visc != 0.0 {
+            let qd = Vec3::new(x[3], x[4], x[5]);
+            let theta_dot = wheel_speeds(x[2], p.r, p.L(), &qd);
+            tau_eff += friction_torques(wg, p, &loads, &theta_dot);
+        }
+        WheelDiagnostics { loads, slip, tau_eff }
+    }
+
+    /// `q̈` from eq. (4) plus the moving-COM terms.
+    #[inline]
+    pub fn accel(&self, x: &State, tau: &Wheels, tau_ext: &Wheels, exo: &Exo) -> Vec3 {
+        let p = &self.cfg.params;
+        let (phi, phid) = (x[2], x[5]);
+        let tau_eff = self.wheels(x, tau, tau_ext, exo).tau_eff;
+        let mut f = generalised_force(phi, p.r, p.L(), &tau_eff) - coriolis(phi, phid, &exo.c, exo.mb);
+        if self.cfg.com_dynamics {
+            f -= com_motion(phi, phid, &exo.c, &exo.cd, &exo.cdd, exo.mb);
+        }
+        MassMatrix::new(p, phi, &exo.c, exo.mb).solve(&f)
+    }
+
+    /// `ẋ = [q̇; q̈]`.
+    #[inline]
+    pub fn deriv(&self, x: &State, tau: &Wheels, tau_ext: &Wheels, exo: &Exo) -> State {
+        let a = self.accel(x, tau, tau_ext, exo);
+        State::new(x[3], x[4], x[5], a[0], a[1], a[2])
+    }
+
+    /// One RK4 step of length `dt` with `τ` and `τ_ext` held; `exo` at `t`, `t + dt/2`, `t + dt`.
+    #[inline]
+    pub fn step(&self, x: &State, tau: &Wheels, tau_ext: &Wheels, exo: [&Exo; 3], dt: f64) -> State {
+        let h2 = 0.5 * dt;
+        let k1 = self.deriv(x, tau, tau_ext, exo[0]);
+        let k2 = self.deriv(&(x + k1 * h2), tau, tau_ext, exo[1]);
+        let k3 = self.deriv(&(x + k2 * h2), tau, tau_ext, exo[1]);
+        let k4 = self.deriv(&(x + k3 * dt), tau, tau_ext, exo[2]);
+        x + (k1 + (k2 + k3) * 2.0 + k4) * (dt / 6.0)
+    }
+
+    /// The true lumped disturbance relative to the controllers' nominal model,
+    /// `d = M0 q̈ − B(φ) τ` (generalised force, N, N, N·m): what the plant adds to the command.
+    #[inline]
+    pub fn lumped_disturbance(&self, x: &State, tau: &Wheels, tau_ext: &Wheels, exo: &Exo) -> Vec3 {
+        let p = &self.cfg.params;
+        self.M0.mul(&self.accel(x, tau, tau_ext, exo)) - generalised_force(x[2], p.r, p.L(), tau)
+    }
+
+    /// Kinetic energy `½ q̇ᵀ M q̇` (J).
+    pub fn kinetic_energy(&self, x: &State, exo: &Exo) -> f64 {
+        let qd = Vec3::new(x[3], x[4], x[5]);
+        0.5 * qd.dot(&MassMatrix::new(&self.cfg.params, x[2], &exo.c, exo.mb).mul(&qd))
+    }
+}
+
+trait AbsLt {
+    fn abs_lt(self, bound: f64) -> bool;
+}
+impl AbsLt for f64 {
+    #[inline]
+    fn abs_lt(self, bound: f64) -> bool {
+        self > -bound && self < bound
+    }
+}

@@ -1,0 +1,159 @@
+//! Exogenous signals of time with their first two derivatives: the COM path,
+//! the body mass and the slip level. Heap-free: samples are borrowed slices.
+
+use crate::error::{finite, Error};
+use crate::math::{abs, sincos};
+
+/// Most sinusoidal terms a [`Signal::Sines`] holds.
+pub const MAX_TERMS: usize = 8;
+
+/// One term `amp · sin(omega t + phase)` (a cosine has `phase = π/2`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sine {
+    /// amplitude
+    pub amp: f64,
+    /// angular frequency (rad/s)
+    pub omega: f64,
+    /// phase (rad)
+    pub phase: f64,
+}
+
+/// A scalar signal `s(t)` with `ṡ`, `s̈`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Signal<'a> {
+    /// `offset + Σ amp sin(ω t + phase)`.
+    Sines {
+        /// constant part
+        offset: f64,
+        /// the terms; only the first `n` are used
+        terms: [Sine; MAX_TERMS],
+        /// number of terms in use
+        n: usize,
+    },
+    /// Samples `v` at increasing times `t`, joined by a C¹ cubic (Catmull–Rom)
+    /// so that `ṡ` is continuous; held constant outside the grid.
+    Samples {
+        /// sample times (s), strictly increasing, at least 2
+        t: &'a [f64],
+        /// sample values, same length as `t`
+        v: &'a [f64],
+    },
+}
+
+/// A value with its first two time derivatives.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Value3 {
+    /// s
+    pub v: f64,
+    /// ds/dt
+    pub d: f64,
+    /// d²s/dt²
+    pub dd: f64,
+}
+
+impl<'a> Signal<'a> {
+    /// A constant.
+    pub const fn constant(v: f64) -> Self {
+        Signal::Sines { offset: v, terms: [Sine { amp: 0.0, omega: 0.0, phase: 0.0 }; MAX_TERMS], n: 0 }
+    }
+
+    /// `offset + Σ terms` (at most [`MAX_TERMS`]; extra terms are an error).
+    pub fn sines(name: &'static str, offset: f64, terms: &[Sine]) -> Result<Self, Error> {
+        if terms.len() > MAX_TERMS {
+            return Err(Error::InvalidParameter {
+                name,
+                value: terms.len() as f64,
+                expected: "at most 8 sinusoidal terms",
+            });
+        }
+        finite(name, offset)?;
+        let mut arr = [Sine::default(); MAX_TERMS];
+        for (slot, s) in arr.iter_mut().zip(terms) {
+            finite(name, s.amp)?;
+            finite(name, s.omega)?;
+            finite(name, s.phase)?;
+            *slot = *s;
+        }
+        Ok(Signal::Sines { offset, terms: arr, n: terms.len() })
+    }
+
+    /// Samples on a time grid (validated: ≥ 2 points, increasing, finite, equal lengths).
+    pub fn samples(name: &'static str, t: &'a [f64], v: &'a [f64]) -> Result<Self, Error> {
+        if t.len() < 2 || t.len() != v.len() {
+            return Err(Error::InvalidParameter {
+                name,
+                value: t.len() as f64,
+                expected: "sampled on at least 2 times, with as many values as times",
+            });
+        }
+        for w in t.windows(2) {
+            if w[1] <= w[0] || w[1].is_nan() || w[0].is_nan() || !w[0].is_finite() || !w[1].is_finite() {
+                return Err(Error::InvalidParameter { name, value: w[1], expected: "sampled at finite, strictly increasing times" });
+            }
+        }
+        for &x in v {
+            finite(name, x)?;
+        }
+        Ok(Signal::Samples { t, v })
+    }
+
+    /// An upper bound of `|s(t)|` over all t (exact for constants).
+    pub fn bound(&self) -> f64 {
+        match self {
+            Signal::Sines { offset, terms, n } => abs(*offset) + terms[..*n].iter().map(|s| abs(s.amp)).sum::<f64>(),
+            Signal::Samples { v, .. } => v.iter().fold(0.0, |m, x| if abs(*x) > m { abs(*x) } else { m }),
+        }
+    }
+
+    /// `s(t)`, `ṡ(t)`, `s̈(t)`.
+    pub fn eval(&self, time: f64) -> Value3 {
+        match self {
+            Signal::Sines { offset, terms, n } => {
+                let mut out = Value3 { v: *offset, d: 0.0, dd: 0.0 };
+                for s in &terms[..*n] {
+                    let (sn, cs) = sincos(s.omega * time + s.phase);
+                    out.v += s.amp * sn;
+                    out.d += s.amp * s.omega * cs;
+                    out.dd -= s.amp * s.omega * s.omega * sn;
+                }
+                out
+            }
+            Signal::Samples { t, v } => catmull_rom(t, v, time),
+        }
+    }
+}
+
+/// Cubic Hermite interpolation with Catmull–Rom tangents on a non-uniform grid.
+fn catmull_rom(t: &[f64], v: &[f64], time: f64) -> Value3 {
+    let n = t.len();
+    if time <= t[0] {
+        return Value3 { v: v[0], d: 0.0, dd: 0.0 };
+    }
+    if time >= t[n - 1] {
+        return Value3 { v: v[n - 1], d: 0.0, dd: 0.0 };
+    }
+    // binary search: t[k] <= time < t[k+1]
+    let k = match t.binary_search_by(|x| x.partial_cmp(&time).unwrap_or(core::cmp::Ordering::Less)) {
+        Ok(i) => i.min(n - 2),
+        Err(i) => i - 1,
+    };
+    let tangent = |i: usize| -> f64 {
+        if i == 0 {
+            (v[1] - v[0]) / (t[1] - t[0])
+        } else if i == n - 1 {
+            (v[n - 1] - v[n - 2]) / (t[n - 1] - t[n - 2])
+        } else {
+            (v[i + 1] - v[i - 1]) / (t[i + 1] - t[i - 1])
+        }
+    };
+    let h = t[k + 1] - t[k];
+    let s = (time - t[k]) / h;
+    let (p0, p1) = (v[k], v[k + 1]);
+    let (m0, m1) = (tangent(k) * h, tangent(k + 1) * h);
+    let s2 = s * s;
+    let s3 = s2 * s;
+    let val = (2.0 * s3 - 3.0 * s2 + 1.0) * p0 + (s3 - 2.0 * s2 + s) * m0 + (-2.0 * s3 + 3.0 * s2) * p1 + (s3 - s2) * m1;
+    let d = (6.0 * s2 - 6.0 * s) * p0 + (3.0 * s2 - 4.0 * s + 1.0) * m0 + (-6.0 * s2 + 6.0 * s) * p1 + (3.0 * s2 - 2.0 * s) * m1;
+    let dd = (12.0 * s - 6.0) * p0 + (6.0 * s - 4.0) * m0 + (-12.0 * s + 6.0) * p1 + (6.0 * s - 2.0) * m1;
+    Value3 { v: val, d: d / h, dd: dd / (h * h) }
+}

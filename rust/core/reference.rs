@@ -1,0 +1,138 @@
+//! Reference trajectories as autonomous systems `ẋr = hr(xr)` (spec item 9).
+//!
+//! Each reference is a linear oscillator (circle) or a pair of them (figure-eight);
+//! its flow is known in closed form, so `xr(t)` is evaluated exactly rather than
+//! integrated, which is the same system without integration error.
+
+use crate::dynamics::Vec3;
+use crate::error::{finite, positive, Error};
+use crate::math::{atan2, sincos};
+use core::f64::consts::{FRAC_PI_2, PI};
+
+/// How the reference heading is chosen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Heading {
+    /// Tangent to the path, so the robot turns as it goes.
+    Tangent,
+    /// A constant heading (rad).
+    Fixed(f64),
+}
+
+/// A reference trajectory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Reference {
+    /// `(cx + R cos θ, cy + R sin θ)`, `θ = ω t + θ0`; `ẍr = −ω² (xr − cx)`.
+    Circle {
+        /// radius R (m)
+        radius: f64,
+        /// angular speed ω (rad/s), sign = direction
+        omega: f64,
+        /// centre (m)
+        center: [f64; 2],
+        /// θ0 (rad)
+        phase: f64,
+        /// heading rule
+        heading: Heading,
+    },
+    /// Figure-eight (1:2 Lissajous) `(cx + A sin ωt, cy + (A/2) sin 2ωt)`.
+    FigureEight {
+        /// amplitude A (m)
+        amplitude: f64,
+        /// ω (rad/s), > 0
+        omega: f64,
+        /// centre (m)
+        center: [f64; 2],
+        /// heading rule
+        heading: Heading,
+    },
+}
+
+/// `qr`, `q̇r`, `q̈r` at one time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RefSample {
+    /// pose (m, m, rad)
+    pub q: Vec3,
+    /// velocity
+    pub qd: Vec3,
+    /// acceleration
+    pub qdd: Vec3,
+}
+
+impl Default for Reference {
+    /// The paper's case reference: radius 1 m, ω = 0.5 rad/s, tangent heading.
+    fn default() -> Self {
+        Reference::Circle { radius: 1.0, omega: 0.5, center: [0.0, 0.0], phase: 0.0, heading: Heading::Tangent }
+    }
+}
+
+impl Reference {
+    /// Range checks.
+    pub fn validate(&self) -> Result<(), Error> {
+        let (c, h) = match *self {
+            Reference::Circle { radius, omega, center, phase, heading } => {
+                positive("reference.radius", radius)?;
+                finite("reference.omega", omega)?;
+                finite("reference.phase", phase)?;
+                (center, heading)
+            }
+            Reference::FigureEight { amplitude, omega, center, heading } => {
+                positive("reference.amplitude", amplitude)?;
+                positive("reference.omega", omega)?;
+                (center, heading)
+            }
+        };
+        finite("reference.center", c[0])?;
+        finite("reference.center", c[1])?;
+        if let Heading::Fixed(h) = h {
+            finite("reference.heading", h)?;
+        }
+        Ok(())
+    }
+
+    /// The reference at time `t`.
+    pub fn eval(&self, t: f64) -> RefSample {
+        match *self {
+            Reference::Circle { radius: R, omega: w, center, phase, heading } => {
+                let th = w * t + phase;
+                let (s, c) = sincos(th);
+                let (phi, phid) = match heading {
+                    Heading::Tangent => (th + if w >= 0.0 { FRAC_PI_2 } else { -FRAC_PI_2 }, w),
+                    Heading::Fixed(h) => (h, 0.0),
+                };
+                RefSample {
+                    q: Vec3::new(center[0] + R * c, center[1] + R * s, phi),
+                    qd: Vec3::new(-R * w * s, R * w * c, phid),
+                    qdd: Vec3::new(-R * w * w * c, -R * w * w * s, 0.0),
+                }
+            }
+            Reference::FigureEight { amplitude: A, omega: w, center, heading } => {
+                let (s1, c1) = sincos(w * t);
+                let (s2, c2) = sincos(2.0 * w * t);
+                let (xd, yd) = (A * w * c1, A * w * c2);
+                let (xdd, ydd) = (-A * w * w * s1, -2.0 * A * w * w * s2);
+                let (x3, y3) = (-A * w * w * w * c1, -4.0 * A * w * w * w * c2);
+                let (phi, phid, phidd) = match heading {
+                    Heading::Tangent => {
+                        // The tangent angle of this curve stays in [−5π/4, π/4]; cutting
+                        // atan2 at π/2 keeps it continuous without history.
+                        let mut phi = atan2(yd, xd);
+                        if phi > FRAC_PI_2 {
+                            phi -= 2.0 * PI;
+                        }
+                        let n = xd * ydd - yd * xdd;
+                        let d = xd * xd + yd * yd; // > 0: ẋ and ẏ never vanish together
+                        let nd = xd * y3 - yd * x3;
+                        let dd = 2.0 * (xd * xdd + yd * ydd);
+                        (phi, n / d, (nd * d - n * dd) / (d * d))
+                    }
+                    Heading::Fixed(h) => (h, 0.0, 0.0),
+                };
+                RefSample {
+                    q: Vec3::new(center[0] + A * s1, center[1] + 0.5 * A * s2, phi),
+                    qd: Vec3::new(xd, yd, phid),
+                    qdd: Vec3::new(xdd, ydd, phidd),
+                }
+            }
+        }
+    }
+}

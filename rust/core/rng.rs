@@ -1,0 +1,79 @@
+//! A small seeded generator (xoshiro256++ seeded through SplitMix64) and Gaussian
+//! draws (Box–Muller): deterministic across platforms and builds, no dependency.
+
+use crate::math::{cos, ln, sin, sqrt};
+
+/// SplitMix64 step: used to seed and to derive per-run seeds.
+#[inline]
+pub fn splitmix64(state: &mut u64) -> u64 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// A seed for stream `index` of a family seeded by `seed` (runs of a sweep,
+/// noise vs extrapolation points): independent of thread count and order.
+pub fn derive_seed(seed: u64, index: u64) -> u64 {
+    let mut s = seed ^ index.wrapping_mul(0xD1B5_4A32_D192_ED03);
+    splitmix64(&mut s);
+    splitmix64(&mut s)
+}
+
+/// xoshiro256++ with a cached second Box–Muller deviate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rng {
+    s: [u64; 4],
+    spare: Option<f64>,
+}
+
+impl Rng {
+    /// Seeded generator.
+    pub fn new(seed: u64) -> Self {
+        let mut st = seed;
+        let s = [splitmix64(&mut st), splitmix64(&mut st), splitmix64(&mut st), splitmix64(&mut st)];
+        Self { s, spare: None }
+    }
+
+    /// Next 64 random bits.
+    #[inline]
+    pub fn next_u64(&mut self) -> u64 {
+        let s = &mut self.s;
+        let result = (s[0].wrapping_add(s[3])).rotate_left(23).wrapping_add(s[0]);
+        let t = s[1] << 17;
+        s[2] ^= s[0];
+        s[3] ^= s[1];
+        s[1] ^= s[2];
+        s[0] ^= s[3];
+        s[2] ^= t;
+        s[3] = s[3].rotate_left(45);
+        result
+    }
+
+    /// Uniform in [0, 1).
+    #[inline]
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// Uniform in [lo, hi).
+    #[inline]
+    pub fn uniform_in(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.uniform()
+    }
+
+    /// Standard normal.
+    pub fn normal(&mut self) -> f64 {
+        if let Some(z) = self.spare.take() {
+            return z;
+        }
+        // 1 − u lies in (0, 1], so the log is finite.
+        let u1 = 1.0 - self.uniform();
+        let u2 = self.uniform();
+        let rad = sqrt(-2.0 * ln(u1));
+        let ang = 2.0 * core::f64::consts::PI * u2;
+        self.spare = Some(rad * sin(ang));
+        rad * cos(ang)
+    }
+}

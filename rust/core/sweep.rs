@@ -1,0 +1,1 @@
+//! Sweeps (issue 5).

@@ -1,0 +1,81 @@
+//! The wheel–ground model behind `D(Rc, ρ)` (spec item 7): normal loads that
+//! follow the COM, wheel-dependent slip, rolling and viscous friction.
+
+use crate::dynamics::{Vec2, Wheels, WHEEL_SX, WHEEL_SY};
+use crate::error::{non_negative, positive, within, Error};
+use crate::math::{sqrt, tanh};
+use crate::params::RobotParams;
+
+/// Wheel–ground parameters. All zero (see [`WheelGround::none`]) is the ideal plant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WheelGround {
+    /// Apply slip `τ_eff = (1 − ρi) τi` with `ρi = min(ρmax, ρ0(t) √(N̄/Ni))`.
+    pub slip: bool,
+    /// Upper bound ρmax of a wheel's slip ratio, in [0, 1).
+    pub rho_max: f64,
+    /// Rolling-resistance coefficient: torque `μr Ni r tanh(θ̇/θ̇s)` (dimensionless).
+    pub mu_roll: f64,
+    /// Smoothing speed θ̇s of the rolling resistance (rad/s), so RK4 stays accurate.
+    pub omega_s: f64,
+    /// Viscous friction at the mean load, `b (Ni/N̄) θ̇` (N·m·s/rad).
+    pub b_visc: f64,
+}
+
+impl WheelGround {
+    /// No slip, no friction.
+    pub const fn none() -> Self {
+        Self { slip: false, rho_max: 0.6, mu_roll: 0.0, omega_s: 0.5, b_visc: 0.0 }
+    }
+
+    /// The defaults of the paper's cases: slip on, light rolling resistance and viscous friction.
+    pub const fn default_cases() -> Self {
+        Self { slip: true, rho_max: 0.6, mu_roll: 0.02, omega_s: 0.5, b_visc: 0.002 }
+    }
+
+    /// Range checks.
+    pub fn validate(&self) -> Result<(), Error> {
+        within("rho_max", self.rho_max, 0.0, 0.999, "in [0, 0.999]")?;
+        non_negative("mu_roll", self.mu_roll)?;
+        positive("omega_s", self.omega_s)?;
+        non_negative("b_visc", self.b_visc)?;
+        Ok(())
+    }
+}
+
+/// Normal loads (N), bilinear in the COM over the footprint:
+/// `Ni = mb g (½ + sxi cx/(2a)) (½ + syi cy/(2b)) + mw g`. They sum to
+/// `(mb + 4 mw) g`, their moments put the body weight at `c`, and they are
+/// positive for every COM inside the footprint.
+#[inline]
+pub fn normal_loads(p: &RobotParams, c: &Vec2, mb: f64) -> Wheels {
+    let u = c[0] / (2.0 * p.a);
+    let v = c[1] / (2.0 * p.b);
+    let w = mb * p.g;
+    let mwg = p.mw * p.g;
+    Wheels::from_fn(|i, _| w * (0.5 + WHEEL_SX[i] * u) * (0.5 + WHEEL_SY[i] * v) + mwg)
+}
+
+/// Slip ratios `ρi = min(ρmax, ρ0 √(N̄/Ni))`: a lighter wheel slips more.
+#[inline]
+pub fn slip_ratios(loads: &Wheels, rho0: f64, rho_max: f64) -> Wheels {
+    let mean = loads.sum() / 4.0;
+    Wheels::from_fn(|i, _| {
+        let r = rho0 * sqrt(mean / loads[i]);
+        if r > rho_max {
+            rho_max
+        } else if r < 0.0 {
+            0.0
+        } else {
+            r
+        }
+    })
+}
+
+/// Friction torques on the wheels (N·m), opposing the wheel speeds `θ̇`.
+#[inline]
+pub fn friction_torques(wg: &WheelGround, p: &RobotParams, loads: &Wheels, theta_dot: &Wheels) -> Wheels {
+    let mean = loads.sum() / 4.0;
+    Wheels::from_fn(|i, _| {
+        -(wg.mu_roll * loads[i] * p.r * tanh(theta_dot[i] / wg.omega_s) + wg.b_visc * loads[i] / mean * theta_dot[i])
+    })
+}
