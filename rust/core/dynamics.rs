@@ -29,9 +29,18 @@ pub fn input_matrix(phi: f64, r: f64, L: f64) -> InputMatrix {
     let (s, c) = sincos(phi);
     let k = 1.0 / r;
     InputMatrix::new(
-        -k * (c - s), -k * (c + s), k * (c - s), k * (c + s),
-        -k * (s + c), -k * (s - c), k * (s + c), k * (s - c),
-        -k * L, -k * L, -k * L, -k * L,
+        -k * (c - s),
+        -k * (c + s),
+        k * (c - s),
+        k * (c + s),
+        -k * (s + c),
+        -k * (s - c),
+        k * (s + c),
+        k * (s - c),
+        -k * L,
+        -k * L,
+        -k * L,
+        -k * L,
     )
 }
 
@@ -98,7 +107,12 @@ impl MassMatrix {
 
     /// Diagonal nominal inertia (COM at the centre).
     pub fn nominal(p: &RobotParams, mb: f64) -> Self {
-        Self { m11: p.m11(mb), m13: 0.0, m23: 0.0, m33: p.m33(mb, 0.0) }
+        Self {
+            m11: p.m11(mb),
+            m13: 0.0,
+            m23: 0.0,
+            m33: p.m33(mb, 0.0),
+        }
     }
 
     /// `M v`.
@@ -118,12 +132,18 @@ impl MassMatrix {
         let inv11 = 1.0 / self.m11;
         let schur = self.m33 - (self.m13 * self.m13 + self.m23 * self.m23) * inv11;
         let phidd = (f[2] - (self.m13 * f[0] + self.m23 * f[1]) * inv11) / schur;
-        Vec3::new((f[0] - self.m13 * phidd) * inv11, (f[1] - self.m23 * phidd) * inv11, phidd)
+        Vec3::new(
+            (f[0] - self.m13 * phidd) * inv11,
+            (f[1] - self.m23 * phidd) * inv11,
+            phidd,
+        )
     }
 
     /// As a dense matrix (for tests and diagnostics).
     pub fn to_matrix(&self) -> nalgebra::Matrix3<f64> {
-        nalgebra::Matrix3::new(self.m11, 0.0, self.m13, 0.0, self.m11, self.m23, self.m13, self.m23, self.m33)
+        nalgebra::Matrix3::new(
+            self.m11, 0.0, self.m13, 0.0, self.m11, self.m23, self.m13, self.m23, self.m33,
+        )
     }
 }
 
@@ -133,7 +153,11 @@ impl MassMatrix {
 pub fn coriolis(phi: f64, phid: f64, c: &Vec2, mb: f64) -> Vec3 {
     let (s, co) = sincos(phi);
     let w2 = phid * phid;
-    Vec3::new(-mb * (c[0] * co - c[1] * s) * w2, -mb * (c[0] * s + c[1] * co) * w2, 0.0)
+    Vec3::new(
+        -mb * (c[0] * co - c[1] * s) * w2,
+        -mb * (c[0] * s + c[1] * co) * w2,
+        0.0,
+    )
 }
 
 /// Terms of a moving COM that eq. (4) omits (spec item 5):

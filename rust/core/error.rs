@@ -74,7 +74,11 @@ pub fn positive(name: &'static str, value: f64) -> Result<(), Error> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(Error::InvalidParameter { name, value, expected: "finite and > 0" })
+        Err(Error::InvalidParameter {
+            name,
+            value,
+            expected: "finite and > 0",
+        })
     }
 }
 
@@ -83,7 +87,11 @@ pub fn non_negative(name: &'static str, value: f64) -> Result<(), Error> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        Err(Error::InvalidParameter { name, value, expected: "finite and >= 0" })
+        Err(Error::InvalidParameter {
+            name,
+            value,
+            expected: "finite and >= 0",
+        })
     }
 }
 
@@ -92,15 +100,29 @@ pub fn finite(name: &'static str, value: f64) -> Result<(), Error> {
     if value.is_finite() {
         Ok(())
     } else {
-        Err(Error::InvalidParameter { name, value, expected: "finite" })
+        Err(Error::InvalidParameter {
+            name,
+            value,
+            expected: "finite",
+        })
     }
 }
 
 /// Check `lo <= value <= hi`.
-pub fn within(name: &'static str, value: f64, lo: f64, hi: f64, expected: &'static str) -> Result<(), Error> {
+pub fn within(
+    name: &'static str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+    expected: &'static str,
+) -> Result<(), Error> {
     if value.is_finite() && value >= lo && value <= hi {
         Ok(())
     } else {
-        Err(Error::InvalidParameter { name, value, expected })
+        Err(Error::InvalidParameter {
+            name,
+            value,
+            expected,
+        })
     }
 }

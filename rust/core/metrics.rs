@@ -96,7 +96,11 @@ impl MetricsAccumulator {
             W_star,
             last_above: [0.0; 4],
             final_err: [f64::NAN; 2],
-            trace: if has_w { Vec::with_capacity(n / decimate + 2) } else { Vec::new() },
+            trace: if has_w {
+                Vec::with_capacity(n / decimate + 2)
+            } else {
+                Vec::new()
+            },
             decimate,
             rejections: 0,
             has_w,
@@ -151,7 +155,10 @@ impl MetricsAccumulator {
     /// Undo the effort of the final sample (its torque is not applied over a step).
     fn final_effort(&self, last: Option<&StepInfo>) -> (f64, f64) {
         match last {
-            Some(i) => (self.effort - i.tau.abs().sum() * self.dt, self.effort_l2 - i.tau.norm() * self.dt),
+            Some(i) => (
+                self.effort - i.tau.abs().sum() * self.dt,
+                self.effort_l2 - i.tau.norm() * self.dt,
+            ),
             None => (self.effort, self.effort_l2),
         }
     }
@@ -167,9 +174,21 @@ impl MetricsAccumulator {
         let n = self.n.max(1) as f64;
         let ns = self.n_steady.max(1) as f64;
         let nan = f64::NAN;
-        let settle = if self.has_w { settle_time(&self.trace) } else { nan };
+        let settle = if self.has_w {
+            settle_time(&self.trace)
+        } else {
+            nan
+        };
         let end = self.n as f64 * self.dt;
-        let below = |v: f64| if self.W_star.is_none() { nan } else if v > end - 0.5 * self.dt { f64::INFINITY } else { v };
+        let below = |v: f64| {
+            if self.W_star.is_none() {
+                nan
+            } else if v > end - 0.5 * self.dt {
+                f64::INFINITY
+            } else {
+                v
+            }
+        };
         Metrics {
             rmse: self.sq.map(|s| (s / n).sqrt()),
             rmse_steady: self.sq_steady.map(|s| (s / ns).sqrt()),
@@ -194,7 +213,9 @@ impl MetricsAccumulator {
 /// First trace time after which both weight vectors stay within
 /// [`SETTLE_BAND`] of their final norm around their final value.
 fn settle_time(trace: &[(f64, Weights, Weights)]) -> f64 {
-    let Some((_, wc_end, wa_end)) = trace.last() else { return f64::NAN };
+    let Some((_, wc_end, wa_end)) = trace.last() else {
+        return f64::NAN;
+    };
     let tol_c = SETTLE_BAND * wc_end.norm().max(1e-12);
     let tol_a = SETTLE_BAND * wa_end.norm().max(1e-12);
     let mut t_settle = trace[0].0;

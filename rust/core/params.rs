@@ -36,7 +36,17 @@ pub struct RobotParams {
 
 impl Default for RobotParams {
     fn default() -> Self {
-        Self { mb: 12.0, mw: 0.313, a: 0.2, b: 0.3, r: 0.0508, Ib: 0.5, Iw: 4.0378e-4, g: 9.8, m33: InertiaModel::Exact }
+        Self {
+            mb: 12.0,
+            mw: 0.313,
+            a: 0.2,
+            b: 0.3,
+            r: 0.0508,
+            Ib: 0.5,
+            Iw: 4.0378e-4,
+            g: 9.8,
+            m33: InertiaModel::Exact,
+        }
     }
 }
 
@@ -72,7 +82,9 @@ impl RobotParams {
         let L = self.L();
         let spin = 4.0 * self.Iw / (self.r * self.r) * L * L;
         match self.m33 {
-            InertiaModel::Exact => self.Ib + mb * c2 + 4.0 * self.mw * (self.a * self.a + self.b * self.b) + spin,
+            InertiaModel::Exact => {
+                self.Ib + mb * c2 + 4.0 * self.mw * (self.a * self.a + self.b * self.b) + spin
+            }
             InertiaModel::Paper => self.Ib + mb * c2 + 4.0 * self.mw * L * L + spin,
         }
     }

@@ -1,7 +1,9 @@
 //! The plant: eq. (4) with the wheel–ground model, integrated by fixed-step RK4
 //! with the wheel torques held over each step.
 
-use crate::dynamics::{coriolis, com_motion, generalised_force, wheel_speeds, MassMatrix, State, Vec2, Vec3, Wheels};
+use crate::dynamics::{
+    com_motion, coriolis, generalised_force, wheel_speeds, MassMatrix, State, Vec2, Vec3, Wheels,
+};
 use crate::error::Error;
 use crate::params::RobotParams;
 use crate::wheel_ground::{friction_torques, normal_loads, slip_ratios, WheelGround};
@@ -20,7 +22,11 @@ pub struct PlantConfig {
 impl PlantConfig {
     /// The ideal plant of eq. (4) with `D = 0`.
     pub fn ideal(params: RobotParams) -> Self {
-        Self { params, wheel_ground: WheelGround::none(), com_dynamics: true }
+        Self {
+            params,
+            wheel_ground: WheelGround::none(),
+            com_dynamics: true,
+        }
     }
 }
 
@@ -42,7 +48,13 @@ pub struct Exo {
 impl Exo {
     /// A fixed COM, no slip.
     pub fn fixed_com(cx: f64, cy: f64, mb: f64) -> Self {
-        Self { c: Vec2::new(cx, cy), cd: Vec2::zeros(), cdd: Vec2::zeros(), mb, rho0: 0.0 }
+        Self {
+            c: Vec2::new(cx, cy),
+            cd: Vec2::zeros(),
+            cdd: Vec2::zeros(),
+            mb,
+            rho0: 0.0,
+        }
     }
 }
 
@@ -69,7 +81,10 @@ impl Plant {
     pub fn new(cfg: PlantConfig) -> Result<Self, Error> {
         cfg.params.validate()?;
         cfg.wheel_ground.validate()?;
-        Ok(Self { cfg, M0: MassMatrix::nominal(&cfg.params, cfg.params.mb) })
+        Ok(Self {
+            cfg,
+            M0: MassMatrix::nominal(&cfg.params, cfg.params.mb),
+        })
     }
 
     /// Parameters.
@@ -87,7 +102,13 @@ impl Plant {
         let p = &self.cfg.params;
         let (cx, cy) = (exo.c[0], exo.c[1]);
         if !(cx.abs_lt(p.a) && cy.abs_lt(p.b)) {
-            return Err(Error::ComOutsideFootprint { t, cx, cy, a: p.a, b: p.b });
+            return Err(Error::ComOutsideFootprint {
+                t,
+                cx,
+                cy,
+                a: p.a,
+                b: p.b,
+            });
         }
         if !(exo.mb > 0.0 && exo.mb.is_finite()) {
             return Err(Error::NonPositiveMass { t, mb: exo.mb });
@@ -101,14 +122,22 @@ impl Plant {
         let p = &self.cfg.params;
         let wg = &self.cfg.wheel_ground;
         let loads = normal_loads(p, &exo.c, exo.mb);
-        let slip = if wg.slip { slip_ratios(&loads, exo.rho0, wg.rho_max) } else { Wheels::zeros() };
+        let slip = if wg.slip {
+            slip_ratios(&loads, exo.rho0, wg.rho_max)
+        } else {
+            Wheels::zeros()
+        };
         let mut tau_eff = tau.component_mul(&(Wheels::repeat(1.0) - slip)) + tau_ext;
         if wg.mu_roll != 0.0 || wg.b_visc != 0.0 {
             let qd = Vec3::new(x[3], x[4], x[5]);
             let theta_dot = wheel_speeds(x[2], p.r, p.L(), &qd);
             tau_eff += friction_torques(wg, p, &loads, &theta_dot);
         }
-        WheelDiagnostics { loads, slip, tau_eff }
+        WheelDiagnostics {
+            loads,
+            slip,
+            tau_eff,
+        }
     }
 
     /// `q̈` from eq. (4) plus the moving-COM terms.
@@ -117,7 +146,8 @@ impl Plant {
         let p = &self.cfg.params;
         let (phi, phid) = (x[2], x[5]);
         let tau_eff = self.wheels(x, tau, tau_ext, exo).tau_eff;
-        let mut f = generalised_force(phi, p.r, p.L(), &tau_eff) - coriolis(phi, phid, &exo.c, exo.mb);
+        let mut f =
+            generalised_force(phi, p.r, p.L(), &tau_eff) - coriolis(phi, phid, &exo.c, exo.mb);
         if self.cfg.com_dynamics {
             f -= com_motion(phi, phid, &exo.c, &exo.cd, &exo.cdd, exo.mb);
         }
@@ -133,7 +163,14 @@ impl Plant {
 
     /// One RK4 step of length `dt` with `τ` and `τ_ext` held; `exo` at `t`, `t + dt/2`, `t + dt`.
     #[inline]
-    pub fn step(&self, x: &State, tau: &Wheels, tau_ext: &Wheels, exo: [&Exo; 3], dt: f64) -> State {
+    pub fn step(
+        &self,
+        x: &State,
+        tau: &Wheels,
+        tau_ext: &Wheels,
+        exo: [&Exo; 3],
+        dt: f64,
+    ) -> State {
         let h2 = 0.5 * dt;
         let k1 = self.deriv(x, tau, tau_ext, exo[0]);
         let k2 = self.deriv(&(x + k1 * h2), tau, tau_ext, exo[1]);

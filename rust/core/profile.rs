@@ -54,7 +54,15 @@ pub struct Value3 {
 impl<'a> Signal<'a> {
     /// A constant.
     pub const fn constant(v: f64) -> Self {
-        Signal::Sines { offset: v, terms: [Sine { amp: 0.0, omega: 0.0, phase: 0.0 }; MAX_TERMS], n: 0 }
+        Signal::Sines {
+            offset: v,
+            terms: [Sine {
+                amp: 0.0,
+                omega: 0.0,
+                phase: 0.0,
+            }; MAX_TERMS],
+            n: 0,
+        }
     }
 
     /// `offset + Σ terms` (at most [`MAX_TERMS`]; extra terms are an error).
@@ -74,7 +82,11 @@ impl<'a> Signal<'a> {
             finite(name, s.phase)?;
             *slot = *s;
         }
-        Ok(Signal::Sines { offset, terms: arr, n: terms.len() })
+        Ok(Signal::Sines {
+            offset,
+            terms: arr,
+            n: terms.len(),
+        })
     }
 
     /// Samples on a time grid (validated: ≥ 2 points, increasing, finite, equal lengths).
@@ -87,8 +99,17 @@ impl<'a> Signal<'a> {
             });
         }
         for w in t.windows(2) {
-            if w[1] <= w[0] || w[1].is_nan() || w[0].is_nan() || !w[0].is_finite() || !w[1].is_finite() {
-                return Err(Error::InvalidParameter { name, value: w[1], expected: "sampled at finite, strictly increasing times" });
+            if w[1] <= w[0]
+                || w[1].is_nan()
+                || w[0].is_nan()
+                || !w[0].is_finite()
+                || !w[1].is_finite()
+            {
+                return Err(Error::InvalidParameter {
+                    name,
+                    value: w[1],
+                    expected: "sampled at finite, strictly increasing times",
+                });
             }
         }
         for &x in v {
@@ -100,8 +121,12 @@ impl<'a> Signal<'a> {
     /// An upper bound of `|s(t)|` over all t (exact for constants).
     pub fn bound(&self) -> f64 {
         match self {
-            Signal::Sines { offset, terms, n } => abs(*offset) + terms[..*n].iter().map(|s| abs(s.amp)).sum::<f64>(),
-            Signal::Samples { v, .. } => v.iter().fold(0.0, |m, x| if abs(*x) > m { abs(*x) } else { m }),
+            Signal::Sines { offset, terms, n } => {
+                abs(*offset) + terms[..*n].iter().map(|s| abs(s.amp)).sum::<f64>()
+            }
+            Signal::Samples { v, .. } => v
+                .iter()
+                .fold(0.0, |m, x| if abs(*x) > m { abs(*x) } else { m }),
         }
     }
 
@@ -109,7 +134,11 @@ impl<'a> Signal<'a> {
     pub fn eval(&self, time: f64) -> Value3 {
         match self {
             Signal::Sines { offset, terms, n } => {
-                let mut out = Value3 { v: *offset, d: 0.0, dd: 0.0 };
+                let mut out = Value3 {
+                    v: *offset,
+                    d: 0.0,
+                    dd: 0.0,
+                };
                 for s in &terms[..*n] {
                     let (sn, cs) = sincos(s.omega * time + s.phase);
                     out.v += s.amp * sn;
@@ -127,13 +156,22 @@ impl<'a> Signal<'a> {
 fn catmull_rom(t: &[f64], v: &[f64], time: f64) -> Value3 {
     let n = t.len();
     if time <= t[0] {
-        return Value3 { v: v[0], d: 0.0, dd: 0.0 };
+        return Value3 {
+            v: v[0],
+            d: 0.0,
+            dd: 0.0,
+        };
     }
     if time >= t[n - 1] {
-        return Value3 { v: v[n - 1], d: 0.0, dd: 0.0 };
+        return Value3 {
+            v: v[n - 1],
+            d: 0.0,
+            dd: 0.0,
+        };
     }
     // binary search: t[k] <= time < t[k+1]
-    let k = match t.binary_search_by(|x| x.partial_cmp(&time).unwrap_or(core::cmp::Ordering::Less)) {
+    let k = match t.binary_search_by(|x| x.partial_cmp(&time).unwrap_or(core::cmp::Ordering::Less))
+    {
         Ok(i) => i.min(n - 2),
         Err(i) => i - 1,
     };
@@ -152,8 +190,21 @@ fn catmull_rom(t: &[f64], v: &[f64], time: f64) -> Value3 {
     let (m0, m1) = (tangent(k) * h, tangent(k + 1) * h);
     let s2 = s * s;
     let s3 = s2 * s;
-    let val = (2.0 * s3 - 3.0 * s2 + 1.0) * p0 + (s3 - 2.0 * s2 + s) * m0 + (-2.0 * s3 + 3.0 * s2) * p1 + (s3 - s2) * m1;
-    let d = (6.0 * s2 - 6.0 * s) * p0 + (3.0 * s2 - 4.0 * s + 1.0) * m0 + (-6.0 * s2 + 6.0 * s) * p1 + (3.0 * s2 - 2.0 * s) * m1;
-    let dd = (12.0 * s - 6.0) * p0 + (6.0 * s - 4.0) * m0 + (-12.0 * s + 6.0) * p1 + (6.0 * s - 2.0) * m1;
-    Value3 { v: val, d: d / h, dd: dd / (h * h) }
+    let val = (2.0 * s3 - 3.0 * s2 + 1.0) * p0
+        + (s3 - 2.0 * s2 + s) * m0
+        + (-2.0 * s3 + 3.0 * s2) * p1
+        + (s3 - s2) * m1;
+    let d = (6.0 * s2 - 6.0 * s) * p0
+        + (3.0 * s2 - 4.0 * s + 1.0) * m0
+        + (-6.0 * s2 + 6.0 * s) * p1
+        + (3.0 * s2 - 2.0 * s) * m1;
+    let dd = (12.0 * s - 6.0) * p0
+        + (6.0 * s - 4.0) * m0
+        + (-12.0 * s + 6.0) * p1
+        + (6.0 * s - 2.0) * m1;
+    Value3 {
+        v: val,
+        d: d / h,
+        dd: dd / (h * h),
+    }
 }

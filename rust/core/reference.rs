@@ -61,7 +61,13 @@ pub struct RefSample {
 impl Default for Reference {
     /// The paper's case reference: radius 1 m, ω = 0.5 rad/s, tangent heading.
     fn default() -> Self {
-        Reference::Circle { radius: 1.0, omega: 0.5, center: [0.0, 0.0], phase: 0.0, heading: Heading::Tangent }
+        Reference::Circle {
+            radius: 1.0,
+            omega: 0.5,
+            center: [0.0, 0.0],
+            phase: 0.0,
+            heading: Heading::Tangent,
+        }
     }
 }
 
@@ -69,13 +75,24 @@ impl Reference {
     /// Range checks.
     pub fn validate(&self) -> Result<(), Error> {
         let (c, h) = match *self {
-            Reference::Circle { radius, omega, center, phase, heading } => {
+            Reference::Circle {
+                radius,
+                omega,
+                center,
+                phase,
+                heading,
+            } => {
                 positive("reference.radius", radius)?;
                 finite("reference.omega", omega)?;
                 finite("reference.phase", phase)?;
                 (center, heading)
             }
-            Reference::FigureEight { amplitude, omega, center, heading } => {
+            Reference::FigureEight {
+                amplitude,
+                omega,
+                center,
+                heading,
+            } => {
                 positive("reference.amplitude", amplitude)?;
                 positive("reference.omega", omega)?;
                 (center, heading)
@@ -92,7 +109,13 @@ impl Reference {
     /// The reference at time `t`.
     pub fn eval(&self, t: f64) -> RefSample {
         match *self {
-            Reference::Circle { radius: R, omega: w, center, phase, heading } => {
+            Reference::Circle {
+                radius: R,
+                omega: w,
+                center,
+                phase,
+                heading,
+            } => {
                 let th = w * t + phase;
                 let (s, c) = sincos(th);
                 let (phi, phid) = match heading {
@@ -105,7 +128,12 @@ impl Reference {
                     qdd: Vec3::new(-R * w * w * c, -R * w * w * s, 0.0),
                 }
             }
-            Reference::FigureEight { amplitude: A, omega: w, center, heading } => {
+            Reference::FigureEight {
+                amplitude: A,
+                omega: w,
+                center,
+                heading,
+            } => {
                 let (s1, c1) = sincos(w * t);
                 let (s2, c2) = sincos(2.0 * w * t);
                 let (xd, yd) = (A * w * c1, A * w * c2);

@@ -5,6 +5,7 @@
 //! step and held (spec item 8); the plant advances by one RK4 step with the COM,
 //! mass and slip profiles evaluated at t, t + Δt/2, t + Δt.
 
+use crate::basis::Weights;
 use crate::controller::{Controller, StepInfo};
 use crate::dynamics::{State, Vec2, Wheels};
 use crate::error::{non_negative, positive, Error};
@@ -13,7 +14,6 @@ use crate::plant::{Exo, Plant, PlantConfig};
 use crate::profile::Signal;
 use crate::reference::Reference;
 use crate::rng::{derive_seed, Rng};
-use crate::basis::Weights;
 
 /// A closed-loop scenario. Borrowed sample profiles keep it heap-free.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -58,18 +58,36 @@ impl<'a> Scenario<'a> {
         positive("duration", self.duration)?;
         positive("dt", self.dt)?;
         if self.dt > self.duration {
-            return Err(Error::InvalidParameter { name: "dt", value: self.dt, expected: "<= duration" });
+            return Err(Error::InvalidParameter {
+                name: "dt",
+                value: self.dt,
+                expected: "<= duration",
+            });
         }
         if self.steps() > 100_000_000 {
-            return Err(Error::InvalidParameter { name: "duration", value: self.duration, expected: "at most 1e8 steps (duration/dt)" });
+            return Err(Error::InvalidParameter {
+                name: "duration",
+                value: self.duration,
+                expected: "at most 1e8 steps (duration/dt)",
+            });
         }
         let p = &self.plant.params;
         let (bx, by) = (self.com[0].bound(), self.com[1].bound());
         if bx >= p.a || by >= p.b {
-            return Err(Error::ComOutsideFootprint { t: f64::NAN, cx: bx, cy: by, a: p.a, b: p.b });
+            return Err(Error::ComOutsideFootprint {
+                t: f64::NAN,
+                cx: bx,
+                cy: by,
+                a: p.a,
+                b: p.b,
+            });
         }
         if self.slip.bound() >= 1.0 {
-            return Err(Error::InvalidParameter { name: "slip", value: self.slip.bound(), expected: "a slip level with |ρ0(t)| < 1" });
+            return Err(Error::InvalidParameter {
+                name: "slip",
+                value: self.slip.bound(),
+                expected: "a slip level with |ρ0(t)| < 1",
+            });
         }
         Ok(())
     }
@@ -180,7 +198,12 @@ fn all_finite_bounded(v: &[f64]) -> bool {
 
 /// Run `scn` with `ctrl` (reset first). `W_star`: the ideal weights for the
 /// weight-error metrics, if the controller has weights.
-pub fn run<C: Controller>(scn: &Scenario<'_>, ctrl: &mut C, W_star: Option<Weights>, record: bool) -> Result<RunOutput, Error> {
+pub fn run<C: Controller>(
+    scn: &Scenario<'_>,
+    ctrl: &mut C,
+    W_star: Option<Weights>,
+    record: bool,
+) -> Result<RunOutput, Error> {
     scn.validate()?;
     let plant = Plant::new(scn.plant)?;
     ctrl.reset();
@@ -188,7 +211,11 @@ pub fn run<C: Controller>(scn: &Scenario<'_>, ctrl: &mut C, W_star: Option<Weigh
     let dt = scn.dt;
     let mut rng = Rng::new(derive_seed(scn.seed, 1));
     let has_w = ctrl.weights().is_some();
-    let mut rec = if record { Some(Recording::with_capacity(n + 1, has_w)) } else { None };
+    let mut rec = if record {
+        Some(Recording::with_capacity(n + 1, has_w))
+    } else {
+        None
+    };
     let mut acc = MetricsAccumulator::new(n, dt, W_star, has_w);
     let mut x = scn.x0;
     let mut exo0 = scn.exo(0.0);
@@ -198,12 +225,20 @@ pub fn run<C: Controller>(scn: &Scenario<'_>, ctrl: &mut C, W_star: Option<Weigh
         plant.check_exo(t, &exo0)?;
         let info: StepInfo = ctrl.step(t, &x);
         if !all_finite_bounded(info.tau.as_slice()) {
-            return Err(Error::Diverged { t, step: k, quantity: "wheel torque" });
+            return Err(Error::Diverged {
+                t,
+                step: k,
+                quantity: "wheel torque",
+            });
         }
         let weights = ctrl.weights();
         if let Some((wc, wa)) = weights {
             if !(all_finite_bounded(wc.as_slice()) && all_finite_bounded(wa.as_slice())) {
-                return Err(Error::Diverged { t, step: k, quantity: "critic/actor weights" });
+                return Err(Error::Diverged {
+                    t,
+                    step: k,
+                    quantity: "critic/actor weights",
+                });
             }
         }
         let noise = if scn.noise_std > 0.0 {
@@ -245,9 +280,17 @@ pub fn run<C: Controller>(scn: &Scenario<'_>, ctrl: &mut C, W_star: Option<Weigh
         let exo1 = scn.exo(t + dt);
         x = plant.step(&x, &info.tau, &tau_ext, [&exo0, &exo_half, &exo1], dt);
         if !all_finite_bounded(x.as_slice()) {
-            return Err(Error::Diverged { t, step: k, quantity: "state" });
+            return Err(Error::Diverged {
+                t,
+                step: k,
+                quantity: "state",
+            });
         }
         exo0 = exo1;
     }
-    Ok(RunOutput { metrics: acc.finish_with_last(Some(&last)), recording: rec, W_star })
+    Ok(RunOutput {
+        metrics: acc.finish_with_last(Some(&last)),
+        recording: rec,
+        W_star,
+    })
 }

@@ -24,12 +24,24 @@ pub struct WheelGround {
 impl WheelGround {
     /// No slip, no friction.
     pub const fn none() -> Self {
-        Self { slip: false, rho_max: 0.6, mu_roll: 0.0, omega_s: 0.5, b_visc: 0.0 }
+        Self {
+            slip: false,
+            rho_max: 0.6,
+            mu_roll: 0.0,
+            omega_s: 0.5,
+            b_visc: 0.0,
+        }
     }
 
     /// The defaults of the paper's cases: slip on, light rolling resistance and viscous friction.
     pub const fn default_cases() -> Self {
-        Self { slip: true, rho_max: 0.6, mu_roll: 0.02, omega_s: 0.5, b_visc: 0.002 }
+        Self {
+            slip: true,
+            rho_max: 0.6,
+            mu_roll: 0.02,
+            omega_s: 0.5,
+            b_visc: 0.002,
+        }
     }
 
     /// Range checks.
@@ -73,9 +85,15 @@ pub fn slip_ratios(loads: &Wheels, rho0: f64, rho_max: f64) -> Wheels {
 
 /// Friction torques on the wheels (N·m), opposing the wheel speeds `θ̇`.
 #[inline]
-pub fn friction_torques(wg: &WheelGround, p: &RobotParams, loads: &Wheels, theta_dot: &Wheels) -> Wheels {
+pub fn friction_torques(
+    wg: &WheelGround,
+    p: &RobotParams,
+    loads: &Wheels,
+    theta_dot: &Wheels,
+) -> Wheels {
     let mean = loads.sum() / 4.0;
     Wheels::from_fn(|i, _| {
-        -(wg.mu_roll * loads[i] * p.r * tanh(theta_dot[i] / wg.omega_s) + wg.b_visc * loads[i] / mean * theta_dot[i])
+        -(wg.mu_roll * loads[i] * p.r * tanh(theta_dot[i] / wg.omega_s)
+            + wg.b_visc * loads[i] / mean * theta_dot[i])
     })
 }

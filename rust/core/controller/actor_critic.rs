@@ -86,7 +86,10 @@ impl AcGains {
             beta: 1e-3,
             nu: 1e-3,
             k_M: 1.0,
-            Gamma0: 1.0,
+            // Not in the paper. With Γ0 = I the D1 term of (47) blows up within 0.6 s
+            // (ρ = 1 + ν ωᵀΓω is too small to normalise it); 10 I is the smallest decade
+            // at which the law as printed runs both cases (docs/algorithm.md §Gaps).
+            Gamma0: 10.0,
             Gamma_max: 1e3,
             cross_term: true,
             critic_step: CriticStep::SemiImplicit,
@@ -95,7 +98,14 @@ impl AcGains {
 
     /// Table 1, Robust-based RL.
     pub fn table1_robust_rl() -> Self {
-        Self { gamma: 1e-3, eta_c: 2.3, eta_a1: 8.0, eta_a2: 1e-3, eta_a: 1e-3, ..Self::table1_rise_ac() }
+        Self {
+            gamma: 1e-3,
+            eta_c: 2.3,
+            eta_a1: 8.0,
+            eta_a2: 1e-3,
+            eta_a: 1e-3,
+            ..Self::table1_rise_ac()
+        }
     }
 
     /// Range checks.
@@ -171,7 +181,13 @@ impl Default for Extrapolation {
 impl Extrapolation {
     /// Range checks.
     pub fn validate(&self) -> Result<(), Error> {
-        within("n_points", self.n_points as f64, 0.0, 10_000.0, "an integer in [0, 10000]")?;
+        within(
+            "n_points",
+            self.n_points as f64,
+            0.0,
+            10_000.0,
+            "an integer in [0, 10000]",
+        )?;
         positive("box_pos", self.box_pos)?;
         positive("box_vel", self.box_vel)?;
         non_negative("eta_c1", self.eta_c1)?;
@@ -346,7 +362,12 @@ impl ActorCritic {
                 false
             }
         };
-        AcOutput { u, F, bellman, rejected }
+        AcOutput {
+            u,
+            F,
+            bellman,
+            rejected,
+        }
     }
 
     /// Paper mode: Kamalapurkar et al. (2015) critic, actor (47).

@@ -18,7 +18,10 @@ pub struct PdGains {
 
 impl Default for PdGains {
     fn default() -> Self {
-        Self { Kp: Vec3::new(30.0, 30.0, 30.0), Kd: Vec3::new(11.0, 11.0, 11.0) }
+        Self {
+            Kp: Vec3::new(30.0, 30.0, 30.0),
+            Kd: Vec3::new(11.0, 11.0, 11.0),
+        }
     }
 }
 
@@ -34,7 +37,12 @@ pub struct ComputedTorque {
 
 impl ComputedTorque {
     /// New controller (`torque_limit = ∞` for none).
-    pub fn new(gains: PdGains, reference: Reference, nominal: Nominal, torque_limit: f64) -> Result<Self, Error> {
+    pub fn new(
+        gains: PdGains,
+        reference: Reference,
+        nominal: Nominal,
+        torque_limit: f64,
+    ) -> Result<Self, Error> {
         for k in gains.Kp.iter() {
             non_negative("Kp", *k)?;
         }
@@ -45,7 +53,12 @@ impl ComputedTorque {
         if torque_limit.is_finite() {
             positive("torque_limit", torque_limit)?;
         }
-        Ok(Self { gains, reference, nominal, torque_limit })
+        Ok(Self {
+            gains,
+            reference,
+            nominal,
+            torque_limit,
+        })
     }
 }
 
@@ -57,8 +70,13 @@ impl Controller for ComputedTorque {
         let e1 = r.q - q;
         let e1d = r.qd - qd;
         let F_ff = self.nominal.M0_mul(&r.qdd);
-        let F_fb = self.nominal.M0_mul(&(self.gains.Kd.component_mul(&e1d) + self.gains.Kp.component_mul(&e1)));
-        let tau = saturate(&allocate(x[2], self.nominal.r, self.nominal.L, &(F_ff + F_fb)), self.torque_limit);
+        let F_fb = self
+            .nominal
+            .M0_mul(&(self.gains.Kd.component_mul(&e1d) + self.gains.Kp.component_mul(&e1)));
+        let tau = saturate(
+            &allocate(x[2], self.nominal.r, self.nominal.L, &(F_ff + F_fb)),
+            self.torque_limit,
+        );
         StepInfo {
             tau,
             F_ff,

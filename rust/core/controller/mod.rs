@@ -65,5 +65,13 @@ pub trait Controller {
 /// Clip each wheel torque to `±limit` (no-op for `limit = ∞`).
 #[inline]
 pub fn saturate(tau: &Wheels, limit: f64) -> Wheels {
-    tau.map(|t| if t > limit { limit } else if t < -limit { -limit } else { t })
+    tau.map(|t| {
+        if t > limit {
+            limit
+        } else if t < -limit {
+            -limit
+        } else {
+            t
+        }
+    })
 }

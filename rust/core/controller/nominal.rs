@@ -30,7 +30,11 @@ impl Nominal {
         let m = Vec3::new(M0.m11, M0.m11, M0.m33);
         let L = p.L();
         let k = 4.0 / (R * p.r * p.r);
-        let s = Vec3::new(k / (m[0] * m[0]), k / (m[1] * m[1]), k * L * L / (m[2] * m[2]));
+        let s = Vec3::new(
+            k / (m[0] * m[0]),
+            k / (m[1] * m[1]),
+            k * L * L / (m[2] * m[2]),
+        );
         Ok(Self { m, r: p.r, L, R, s })
     }
 

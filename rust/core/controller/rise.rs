@@ -23,7 +23,12 @@ pub struct RiseGains {
 
 impl Default for RiseGains {
     fn default() -> Self {
-        Self { lambda1: Vec3::new(4.0, 4.0, 4.0), lambda2: 50.0, beta1: 6.0, ks: 100.0 }
+        Self {
+            lambda1: Vec3::new(4.0, 4.0, 4.0),
+            lambda2: 50.0,
+            beta1: 6.0,
+            ks: 100.0,
+        }
     }
 }
 
@@ -55,7 +60,12 @@ impl Rise {
     pub fn new(gains: RiseGains, dt: f64) -> Result<Self, Error> {
         gains.validate()?;
         positive("dt", dt)?;
-        Ok(Self { gains, dt, e2_0: None, integral: Vec3::zeros() })
+        Ok(Self {
+            gains,
+            dt,
+            e2_0: None,
+            integral: Vec3::zeros(),
+        })
     }
 
     /// χ at this step from `e1 = qr − q`, `ė1 = q̇r − q̇`.

@@ -1,6 +1,9 @@
 //! Building a controller by name: the catalogue the bindings and sweeps use.
 
-use super::{AcGains, ActorCritic, ComputedTorque, Controller, Extrapolation, Nominal, PdGains, Policy, Rise, RiseGains, StepInfo, Tracker};
+use super::{
+    AcGains, ActorCritic, ComputedTorque, Controller, Extrapolation, Nominal, PdGains, Policy,
+    Rise, RiseGains, StepInfo, Tracker,
+};
 use crate::basis::Weights;
 use crate::dynamics::State;
 use crate::error::Error;
@@ -28,7 +31,15 @@ pub enum Kind {
 
 impl Kind {
     /// All names, in table order.
-    pub const ALL: [Kind; 7] = [Kind::RiseAc, Kind::RobustRl, Kind::AcOnly, Kind::RiseOnly, Kind::RiseLqr, Kind::Lqr, Kind::ComputedTorque];
+    pub const ALL: [Kind; 7] = [
+        Kind::RiseAc,
+        Kind::RobustRl,
+        Kind::AcOnly,
+        Kind::RiseOnly,
+        Kind::RiseLqr,
+        Kind::Lqr,
+        Kind::ComputedTorque,
+    ];
 
     /// The user-facing name.
     pub fn name(&self) -> &'static str {
@@ -107,12 +118,26 @@ impl ControllerSpec {
     }
 
     /// Build it for a reference, the nominal parameters and the step.
-    pub fn build(&self, reference: Reference, params: &RobotParams, dt: f64) -> Result<AnyController, Error> {
+    pub fn build(
+        &self,
+        reference: Reference,
+        params: &RobotParams,
+        dt: f64,
+    ) -> Result<AnyController, Error> {
         let nominal = Nominal::new(params, self.ac.R)?;
         if self.kind == Kind::ComputedTorque {
-            return Ok(AnyController::ComputedTorque(ComputedTorque::new(self.pd, reference, nominal, self.torque_limit)?));
+            return Ok(AnyController::ComputedTorque(ComputedTorque::new(
+                self.pd,
+                reference,
+                nominal,
+                self.torque_limit,
+            )?));
         }
-        let rise = if self.kind.has_rise() { Some(Rise::new(self.rise, dt)?) } else { None };
+        let rise = if self.kind.has_rise() {
+            Some(Rise::new(self.rise, dt)?)
+        } else {
+            None
+        };
         self.ac.validate()?;
         let W_star = ActorCritic::ideal(&self.ac, &nominal);
         let policy = match self.kind {
@@ -124,10 +149,23 @@ impl ControllerSpec {
                     InitialWeights::Zero => (Weights::zeros(), Weights::zeros()),
                     InitialWeights::Given(c, a) => (c, a),
                 };
-                Policy::Learning(ActorCritic::new(self.ac, self.extrapolation, nominal, dt, wc, wa)?)
+                Policy::Learning(ActorCritic::new(
+                    self.ac,
+                    self.extrapolation,
+                    nominal,
+                    dt,
+                    wc,
+                    wa,
+                )?)
             }
         };
-        Ok(AnyController::Tracker(Tracker::new(reference, nominal, rise, policy, self.torque_limit)?))
+        Ok(AnyController::Tracker(Tracker::new(
+            reference,
+            nominal,
+            rise,
+            policy,
+            self.torque_limit,
+        )?))
     }
 
     /// `W*` for these gains and parameters (None for controllers without weights).

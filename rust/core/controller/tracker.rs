@@ -35,12 +35,24 @@ pub struct Tracker {
 
 impl Tracker {
     /// New tracker (`torque_limit = ∞` for none).
-    pub fn new(reference: Reference, nominal: Nominal, rise: Option<Rise>, policy: Policy, torque_limit: f64) -> Result<Self, Error> {
+    pub fn new(
+        reference: Reference,
+        nominal: Nominal,
+        rise: Option<Rise>,
+        policy: Policy,
+        torque_limit: f64,
+    ) -> Result<Self, Error> {
         reference.validate()?;
         if torque_limit.is_finite() {
             positive("torque_limit", torque_limit)?;
         }
-        Ok(Self { reference, nominal, rise, policy, torque_limit })
+        Ok(Self {
+            reference,
+            nominal,
+            rise,
+            policy,
+            torque_limit,
+        })
     }
 
     /// The reference.
@@ -66,7 +78,10 @@ impl Controller for Tracker {
         // (17) with the nominal model: g⁺(xr)(hr − f) = M0 q̈r (C0 = 0).
         let F_ff = n.M0_mul(&r.qdd);
         let chi = match &mut self.rise {
-            Some(rise) => rise.step(&Vec3::new(-e[0], -e[1], -e[2]), &Vec3::new(-e[3], -e[4], -e[5])),
+            Some(rise) => rise.step(
+                &Vec3::new(-e[0], -e[1], -e[2]),
+                &Vec3::new(-e[3], -e[4], -e[5]),
+            ),
             None => Vec3::zeros(),
         };
         let (u, F_rl, bellman, guard_rejected) = match &mut self.policy {
@@ -75,15 +90,31 @@ impl Controller for Tracker {
                 let g = grad_psi_t_times(&e, Wa);
                 let f = Vec3::new(g[3], g[4], g[5]).component_div(&n.m) * (-0.5 / n.R);
                 let k = 4.0 / (n.r * n.r);
-                (wheel_speeds(phi, n.r, n.L, &f), Vec3::new(k * f[0], k * f[1], k * n.L * n.L * f[2]), 0.0, false)
+                (
+                    wheel_speeds(phi, n.r, n.L, &f),
+                    Vec3::new(k * f[0], k * f[1], k * n.L * n.L * f[2]),
+                    0.0,
+                    false,
+                )
             }
             Policy::Learning(ac) => {
                 let o = ac.step(&e, phi);
                 (o.u, o.F, o.bellman, o.rejected)
             }
         };
-        let tau = saturate(&(allocate(phi, n.r, n.L, &(F_ff + chi)) + u), self.torque_limit);
-        StepInfo { tau, F_ff, F_rl, chi, e, bellman, guard_rejected }
+        let tau = saturate(
+            &(allocate(phi, n.r, n.L, &(F_ff + chi)) + u),
+            self.torque_limit,
+        );
+        StepInfo {
+            tau,
+            F_ff,
+            F_rl,
+            chi,
+            e,
+            bellman,
+            guard_rejected,
+        }
     }
 
     fn weights(&self) -> Option<(&Weights, &Weights)> {

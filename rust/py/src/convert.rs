@@ -3,8 +3,10 @@
 //! the core's `validate`.
 
 use crate::errors::{to_py, value_error};
-use fmwr_core::controller::{ActorCritic, AcGains, ControllerSpec, CriticStep, Extrapolation, InitialWeights, Kind};
 use fmwr_core::basis::Weights;
+use fmwr_core::controller::{
+    AcGains, ActorCritic, ControllerSpec, CriticStep, Extrapolation, InitialWeights, Kind,
+};
 use fmwr_core::profile::{Signal, Sine};
 use fmwr_core::reference::{Heading, Reference};
 use fmwr_core::sim::Scenario;
@@ -17,7 +19,8 @@ use pyo3::types::{PyDict, PyList, PyTuple};
 type Dict<'py> = Bound<'py, PyDict>;
 
 pub fn item<'py>(d: &Dict<'py>, key: &str, ctx: &str) -> PyResult<Bound<'py, PyAny>> {
-    d.get_item(key)?.ok_or_else(|| value_error(format!("{ctx} is missing the field '{key}'")))
+    d.get_item(key)?
+        .ok_or_else(|| value_error(format!("{ctx} is missing the field '{key}'")))
 }
 
 pub fn f64_of(d: &Dict<'_>, key: &str, ctx: &str) -> PyResult<f64> {
@@ -27,7 +30,9 @@ pub fn f64_of(d: &Dict<'_>, key: &str, ctx: &str) -> PyResult<f64> {
 }
 
 pub fn bool_of(d: &Dict<'_>, key: &str, ctx: &str) -> PyResult<bool> {
-    item(d, key, ctx)?.extract::<bool>().map_err(|_| value_error(format!("{key} must be True or False")))
+    item(d, key, ctx)?
+        .extract::<bool>()
+        .map_err(|_| value_error(format!("{key} must be True or False")))
 }
 
 /// A float list of length `n`; a scalar is broadcast when `broadcast`.
@@ -38,23 +43,35 @@ pub fn vec_of(v: &Bound<'_, PyAny>, key: &str, n: usize, broadcast: bool) -> PyR
         }
     }
     let out: Vec<f64> = if let Ok(a) = v.extract::<PyReadonlyArray1<'_, f64>>() {
-        a.as_slice().map_err(|_| value_error(format!("{key} must be contiguous")))?.to_vec()
+        a.as_slice()
+            .map_err(|_| value_error(format!("{key} must be contiguous")))?
+            .to_vec()
     } else {
-        v.extract::<Vec<f64>>().map_err(|_| value_error(format!("{key} must be a sequence of {n} real numbers")))?
+        v.extract::<Vec<f64>>()
+            .map_err(|_| value_error(format!("{key} must be a sequence of {n} real numbers")))?
     };
     if out.len() != n {
-        return Err(value_error(format!("{key} must have {n} entries (got {})", out.len())));
+        return Err(value_error(format!(
+            "{key} must have {n} entries (got {})",
+            out.len()
+        )));
     }
     Ok(out)
 }
 
 pub fn params_of(d: &Dict<'_>) -> PyResult<RobotParams> {
     let ctx = "RobotParams";
-    let m33: String = item(d, "m33", ctx)?.extract().map_err(|_| value_error("m33 must be 'exact' or 'paper'"))?;
+    let m33: String = item(d, "m33", ctx)?
+        .extract()
+        .map_err(|_| value_error("m33 must be 'exact' or 'paper'"))?;
     let m33 = match m33.as_str() {
         "exact" => InertiaModel::Exact,
         "paper" => InertiaModel::Paper,
-        _ => return Err(value_error(format!("m33 must be 'exact' or 'paper' (got '{m33}')"))),
+        _ => {
+            return Err(value_error(format!(
+                "m33 must be 'exact' or 'paper' (got '{m33}')"
+            )))
+        }
     };
     let p = RobotParams {
         mb: f64_of(d, "mb", ctx)?,
@@ -101,31 +118,49 @@ impl OwnedSignal {
 }
 
 pub fn signal_of(v: &Bound<'_, PyAny>, name: &'static str) -> PyResult<OwnedSignal> {
-    let d = v.cast::<PyDict>().map_err(|_| value_error(format!("{name} must be a profile")))?;
+    let d = v
+        .cast::<PyDict>()
+        .map_err(|_| value_error(format!("{name} must be a profile")))?;
     let kind: String = item(d, "kind", name)?.extract()?;
     match kind.as_str() {
         "sines" => {
             let offset = f64_of(d, "offset", name)?;
             let terms_any = item(d, "terms", name)?;
-            let raw: Vec<Vec<f64>> = terms_any
-                .extract()
-                .map_err(|_| value_error(format!("{name}.terms must be a list of (amplitude, omega, phase)")))?;
+            let raw: Vec<Vec<f64>> = terms_any.extract().map_err(|_| {
+                value_error(format!(
+                    "{name}.terms must be a list of (amplitude, omega, phase)"
+                ))
+            })?;
             let mut terms = Vec::with_capacity(raw.len());
             for t in raw {
                 if t.len() != 3 {
-                    return Err(value_error(format!("{name}.terms entries must be (amplitude, omega, phase)")));
+                    return Err(value_error(format!(
+                        "{name}.terms entries must be (amplitude, omega, phase)"
+                    )));
                 }
-                terms.push(Sine { amp: t[0], omega: t[1], phase: t[2] });
+                terms.push(Sine {
+                    amp: t[0],
+                    omega: t[1],
+                    phase: t[2],
+                });
             }
-            Ok(OwnedSignal::Sines(Signal::sines(name, offset, &terms).map_err(to_py)?))
+            Ok(OwnedSignal::Sines(
+                Signal::sines(name, offset, &terms).map_err(to_py)?,
+            ))
         }
         "samples" => {
-            let t: Vec<f64> = item(d, "t", name)?.extract().map_err(|_| value_error(format!("{name}.t must be a 1-D float array")))?;
-            let vals: Vec<f64> = item(d, "v", name)?.extract().map_err(|_| value_error(format!("{name}.v must be a 1-D float array")))?;
+            let t: Vec<f64> = item(d, "t", name)?
+                .extract()
+                .map_err(|_| value_error(format!("{name}.t must be a 1-D float array")))?;
+            let vals: Vec<f64> = item(d, "v", name)?
+                .extract()
+                .map_err(|_| value_error(format!("{name}.v must be a 1-D float array")))?;
             Signal::samples(name, &t, &vals).map_err(to_py)?;
             Ok(OwnedSignal::Samples(t, vals))
         }
-        _ => Err(value_error(format!("{name}.kind must be 'sines' or 'samples' (got '{kind}')"))),
+        _ => Err(value_error(format!(
+            "{name}.kind must be 'sines' or 'samples' (got '{kind}')"
+        ))),
     }
 }
 
@@ -134,17 +169,22 @@ pub fn reference_of(d: &Dict<'_>) -> PyResult<Reference> {
     let kind: String = item(d, "kind", ctx)?.extract()?;
     let center = vec_of(&item(d, "center", ctx)?, "reference.center", 2, false)?;
     let h = item(d, "heading", ctx)?;
-    let heading = if h.is_none() {
-        Heading::Tangent
-    } else if let Ok(s) = h.extract::<String>() {
-        if s == "tangent" {
+    let heading =
+        if h.is_none() {
             Heading::Tangent
+        } else if let Ok(s) = h.extract::<String>() {
+            if s == "tangent" {
+                Heading::Tangent
+            } else {
+                return Err(value_error(format!(
+                    "reference.heading must be 'tangent' or an angle in rad (got '{s}')"
+                )));
+            }
         } else {
-            return Err(value_error(format!("reference.heading must be 'tangent' or an angle in rad (got '{s}')")));
-        }
-    } else {
-        Heading::Fixed(h.extract().map_err(|_| value_error("reference.heading must be 'tangent' or an angle in rad"))?)
-    };
+            Heading::Fixed(h.extract().map_err(|_| {
+                value_error("reference.heading must be 'tangent' or an angle in rad")
+            })?)
+        };
     let r = match kind.as_str() {
         "circle" => Reference::Circle {
             radius: f64_of(d, "radius", ctx)?,
@@ -159,7 +199,11 @@ pub fn reference_of(d: &Dict<'_>) -> PyResult<Reference> {
             center: [center[0], center[1]],
             heading,
         },
-        _ => return Err(value_error(format!("reference.kind must be 'circle' or 'figure_eight' (got '{kind}')"))),
+        _ => {
+            return Err(value_error(format!(
+                "reference.kind must be 'circle' or 'figure_eight' (got '{kind}')"
+            )))
+        }
     };
     r.validate().map_err(to_py)?;
     Ok(r)
@@ -201,13 +245,20 @@ pub fn scenario_of(d: &Dict<'_>) -> PyResult<OwnedScenario> {
     let ctx = "Scenario";
     let params = params_of(item(d, "params", ctx)?.cast::<PyDict>()?)?;
     let wheel_ground = wheel_ground_of(item(d, "wheel_ground", ctx)?.cast::<PyDict>()?)?;
-    let plant = PlantConfig { params, wheel_ground, com_dynamics: bool_of(d, "com_dynamics", ctx)? };
+    let plant = PlantConfig {
+        params,
+        wheel_ground,
+        com_dynamics: bool_of(d, "com_dynamics", ctx)?,
+    };
     let x0 = State::from_vec(vec_of(&item(d, "x0", ctx)?, "x0", 6, false)?);
     let s = OwnedScenario {
         plant,
         reference: reference_of(item(d, "reference", ctx)?.cast::<PyDict>()?)?,
         x0,
-        com: [signal_of(&item(d, "com_x", ctx)?, "com_x")?, signal_of(&item(d, "com_y", ctx)?, "com_y")?],
+        com: [
+            signal_of(&item(d, "com_x", ctx)?, "com_x")?,
+            signal_of(&item(d, "com_y", ctx)?, "com_y")?,
+        ],
         mass: signal_of(&item(d, "mass", ctx)?, "mass")?,
         slip: signal_of(&item(d, "slip", ctx)?, "slip")?,
         noise_std: f64_of(d, "noise_std", ctx)?,
@@ -221,13 +272,36 @@ pub fn scenario_of(d: &Dict<'_>) -> PyResult<OwnedScenario> {
 
 /// Gain names a controller accepts.
 pub const AC_KEYS: &[&str] = &[
-    "R", "Q", "gamma", "eta_c", "eta_a1", "eta_a2", "eta_a", "beta", "nu", "k_M", "Gamma0", "Gamma_max", "cross_term",
-    "critic_step", "w0",
+    "R",
+    "Q",
+    "gamma",
+    "eta_c",
+    "eta_a1",
+    "eta_a2",
+    "eta_a",
+    "beta",
+    "nu",
+    "k_M",
+    "Gamma0",
+    "Gamma_max",
+    "cross_term",
+    "critic_step",
+    "w0",
 ];
 pub const RISE_KEYS: &[&str] = &["lambda1", "lambda2", "beta1", "ks"];
 pub const PD_KEYS: &[&str] = &["Kp", "Kd"];
 pub const LEARN_KEYS: &[&str] = &[
-    "learning", "n_points", "box_pos", "box_vel", "around_current", "eta_c1", "eta_c2", "forgetting", "prior", "nu_ls", "guard",
+    "learning",
+    "n_points",
+    "box_pos",
+    "box_vel",
+    "around_current",
+    "eta_c1",
+    "eta_c2",
+    "forgetting",
+    "prior",
+    "nu_ls",
+    "guard",
     "guard_margin",
 ];
 pub const COMMON_KEYS: &[&str] = &["torque_limit"];
@@ -263,7 +337,8 @@ fn get<'py>(d: &Dict<'py>, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
 }
 
 fn f(v: &Bound<'_, PyAny>, key: &str) -> PyResult<f64> {
-    v.extract::<f64>().map_err(|_| value_error(format!("{key} must be a real number")))
+    v.extract::<f64>()
+        .map_err(|_| value_error(format!("{key} must be a real number")))
 }
 
 /// Controller dict `{name, **gains}` → spec; `seed` seeds the extrapolation points.
@@ -271,13 +346,19 @@ pub fn controller_of(d: &Dict<'_>, seed: u64) -> PyResult<ControllerSpec> {
     let name: String = item(d, "name", "controller")?.extract()?;
     let kind = Kind::from_name(&name).ok_or_else(|| {
         let names: Vec<&str> = Kind::ALL.iter().map(|k| k.name()).collect();
-        value_error(format!("controller must be one of {} (got '{name}')", names.join(", ")))
+        value_error(format!(
+            "controller must be one of {} (got '{name}')",
+            names.join(", ")
+        ))
     })?;
     let valid = valid_keys(kind);
     for (k, _) in d.iter() {
         let k: String = k.extract()?;
         if k != "name" && !valid.contains(&k.as_str()) {
-            return Err(value_error(format!("unknown gain '{k}' for controller {name}; valid: {}", valid.join(", "))));
+            return Err(value_error(format!(
+                "unknown gain '{k}' for controller {name}; valid: {}",
+                valid.join(", ")
+            )));
         }
     }
     let mut spec = ControllerSpec::new(kind);
@@ -305,14 +386,20 @@ pub fn controller_of(d: &Dict<'_>, seed: u64) -> PyResult<ControllerSpec> {
     set_f!(ac.Gamma0, "Gamma0");
     set_f!(ac.Gamma_max, "Gamma_max");
     if let Some(v) = get(d, "cross_term")? {
-        ac.cross_term = v.extract().map_err(|_| value_error("cross_term must be True or False"))?;
+        ac.cross_term = v
+            .extract()
+            .map_err(|_| value_error("cross_term must be True or False"))?;
     }
     if let Some(v) = get(d, "critic_step")? {
         let s: String = v.extract()?;
         ac.critic_step = match s.as_str() {
             "semi_implicit" => CriticStep::SemiImplicit,
             "euler" => CriticStep::ExplicitEuler,
-            _ => return Err(value_error(format!("critic_step must be 'semi_implicit' or 'euler' (got '{s}')"))),
+            _ => {
+                return Err(value_error(format!(
+                    "critic_step must be 'semi_implicit' or 'euler' (got '{s}')"
+                )))
+            }
         };
     }
     ac.validate().map_err(to_py)?;
@@ -324,11 +411,18 @@ pub fn controller_of(d: &Dict<'_>, seed: u64) -> PyResult<ControllerSpec> {
     match learning.as_str() {
         "paper" => {}
         "extrapolated" => {
-            let mut x = Extrapolation { seed: fmwr_core::rng::derive_seed(seed, 2), ..Default::default() };
+            let mut x = Extrapolation {
+                seed: fmwr_core::rng::derive_seed(seed, 2),
+                ..Default::default()
+            };
             if let Some(v) = get(d, "n_points")? {
-                let n: i64 = v.extract().map_err(|_| value_error("n_points must be an integer in [0, 10000]"))?;
+                let n: i64 = v
+                    .extract()
+                    .map_err(|_| value_error("n_points must be an integer in [0, 10000]"))?;
                 if !(0..=10_000).contains(&n) {
-                    return Err(value_error(format!("n_points must be an integer in [0, 10000] (got {n})")));
+                    return Err(value_error(format!(
+                        "n_points must be an integer in [0, 10000] (got {n})"
+                    )));
                 }
                 x.n_points = n as usize;
             }
@@ -341,30 +435,46 @@ pub fn controller_of(d: &Dict<'_>, seed: u64) -> PyResult<ControllerSpec> {
             set_f!(x.nu, "nu_ls");
             set_f!(x.guard_margin, "guard_margin");
             if let Some(v) = get(d, "around_current")? {
-                x.around_current = v.extract().map_err(|_| value_error("around_current must be True or False"))?;
+                x.around_current = v
+                    .extract()
+                    .map_err(|_| value_error("around_current must be True or False"))?;
             }
             if let Some(v) = get(d, "guard")? {
-                x.guard = v.extract().map_err(|_| value_error("guard must be True or False"))?;
+                x.guard = v
+                    .extract()
+                    .map_err(|_| value_error("guard must be True or False"))?;
             }
             x.validate().map_err(to_py)?;
             spec.extrapolation = Some(x);
         }
-        _ => return Err(value_error(format!("learning must be 'paper' or 'extrapolated' (got '{learning}')"))),
+        _ => {
+            return Err(value_error(format!(
+                "learning must be 'paper' or 'extrapolated' (got '{learning}')"
+            )))
+        }
     }
     if let Some(v) = get(d, "w0")? {
-        spec.w0 = if let Ok(s) = v.extract::<String>() {
-            match s.as_str() {
-                "ideal" => InitialWeights::Ideal,
-                "zero" => InitialWeights::Zero,
-                _ => return Err(value_error(format!("w0 must be 'ideal', 'zero' or a pair (Wc, Wa) of 21 weights (got '{s}')"))),
-            }
-        } else {
-            let pair = v.cast::<PyTuple>().map(|t| t.as_any().clone()).or_else(|_| v.cast::<PyList>().map(|l| l.as_any().clone()));
-            let pair = pair.map_err(|_| value_error("w0 must be 'ideal', 'zero' or a pair (Wc, Wa) of 21 weights"))?;
-            let wc = vec_of(&pair.get_item(0)?, "w0[0] (Wc)", 21, false)?;
-            let wa = vec_of(&pair.get_item(1)?, "w0[1] (Wa)", 21, false)?;
-            InitialWeights::Given(Weights::from_vec(wc), Weights::from_vec(wa))
-        };
+        spec.w0 =
+            if let Ok(s) = v.extract::<String>() {
+                match s.as_str() {
+                    "ideal" => InitialWeights::Ideal,
+                    "zero" => InitialWeights::Zero,
+                    _ => return Err(value_error(format!(
+                        "w0 must be 'ideal', 'zero' or a pair (Wc, Wa) of 21 weights (got '{s}')"
+                    ))),
+                }
+            } else {
+                let pair = v
+                    .cast::<PyTuple>()
+                    .map(|t| t.as_any().clone())
+                    .or_else(|_| v.cast::<PyList>().map(|l| l.as_any().clone()));
+                let pair = pair.map_err(|_| {
+                    value_error("w0 must be 'ideal', 'zero' or a pair (Wc, Wa) of 21 weights")
+                })?;
+                let wc = vec_of(&pair.get_item(0)?, "w0[0] (Wc)", 21, false)?;
+                let wa = vec_of(&pair.get_item(1)?, "w0[1] (Wa)", 21, false)?;
+                InitialWeights::Given(Weights::from_vec(wc), Weights::from_vec(wa))
+            };
     }
     let r = &mut spec.rise;
     if let Some(v) = get(d, "lambda1")? {
@@ -384,7 +494,10 @@ pub fn controller_of(d: &Dict<'_>, seed: u64) -> PyResult<ControllerSpec> {
         if !v.is_none() {
             spec.torque_limit = f(&v, "torque_limit")?;
             if !(spec.torque_limit > 0.0) {
-                return Err(value_error(format!("torque_limit must be > 0 N·m or None (got {})", spec.torque_limit)));
+                return Err(value_error(format!(
+                    "torque_limit must be > 0 N·m or None (got {})",
+                    spec.torque_limit
+                )));
             }
         }
     }

@@ -16,9 +16,14 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 fn state_of(x0: &PyReadonlyArray1<'_, f64>) -> PyResult<State> {
-    let s = x0.as_slice().map_err(|_| value_error("x0 must be a contiguous float array"))?;
+    let s = x0
+        .as_slice()
+        .map_err(|_| value_error("x0 must be a contiguous float array"))?;
     if s.len() != 6 {
-        return Err(value_error(format!("x0 must have shape (6,) = [x, y, phi, xdot, ydot, phidot] (got {} entries)", s.len())));
+        return Err(value_error(format!(
+            "x0 must have shape (6,) = [x, y, phi, xdot, ydot, phidot] (got {} entries)",
+            s.len()
+        )));
     }
     if s.iter().any(|v| !v.is_finite()) {
         return Err(value_error("x0 must be finite (got NaN or inf)"));
@@ -29,19 +34,27 @@ fn state_of(x0: &PyReadonlyArray1<'_, f64>) -> PyResult<State> {
 fn torques_of(tau: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Wheels>> {
     let a = tau.as_array();
     if a.ncols() != 4 || a.nrows() == 0 {
-        return Err(value_error(format!("tau must have shape (N, 4) with N >= 1 (got {:?})", a.shape())));
+        return Err(value_error(format!(
+            "tau must have shape (N, 4) with N >= 1 (got {:?})",
+            a.shape()
+        )));
     }
     if a.iter().any(|v| !v.is_finite()) {
         return Err(value_error("tau must be finite (got NaN or inf)"));
     }
-    Ok(a.rows().into_iter().map(|r| Wheels::new(r[0], r[1], r[2], r[3])).collect())
+    Ok(a.rows()
+        .into_iter()
+        .map(|r| Wheels::new(r[0], r[1], r[2], r[3]))
+        .collect())
 }
 
 fn check_dt(dt: f64) -> PyResult<()> {
     if dt.is_finite() && dt > 0.0 {
         Ok(())
     } else {
-        Err(value_error(format!("dt must be finite and > 0 s (got {dt})")))
+        Err(value_error(format!(
+            "dt must be finite and > 0 s (got {dt})"
+        )))
     }
 }
 
@@ -77,7 +90,11 @@ fn rollout<'py>(
         for (k, t) in taus.iter().enumerate() {
             x = plant.step(&x, t, &zero, [&exo, &exo, &exo], dt);
             if !x.iter().all(|v| v.is_finite() && v.abs() < 1e6) {
-                return Err(fmwr_core::Error::Diverged { t: k as f64 * dt, step: k, quantity: "state" });
+                return Err(fmwr_core::Error::Diverged {
+                    t: k as f64 * dt,
+                    step: k,
+                    quantity: "state",
+                });
             }
             out.extend_from_slice(x.as_slice());
         }
@@ -105,15 +122,25 @@ fn rollout_disturbed<'py>(
         let mut rng = fmwr_core::rng::Rng::new(fmwr_core::rng::derive_seed(seed, 1));
         let n = taus.len();
         let mut xs = Vec::with_capacity((n + 1) * 6);
-        let (mut loads, mut slip, mut d, mut com, mut noise_log, mut tau_eff) =
-            (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut loads, mut slip, mut d, mut com, mut noise_log, mut tau_eff) = (
+            Vec::new(),
+            Vec::new(),
+            Vec::new(),
+            Vec::new(),
+            Vec::new(),
+            Vec::new(),
+        );
         let mut x = scn.x0;
         xs.extend_from_slice(x.as_slice());
         for (k, tau) in taus.iter().enumerate() {
             let t = k as f64 * dt;
             let exo0 = scn.exo(t);
             plant.check_exo(t, &exo0)?;
-            let noise = if scn.noise_std > 0.0 { Wheels::from_fn(|_, _| rng.normal() * scn.noise_std) } else { Wheels::zeros() };
+            let noise = if scn.noise_std > 0.0 {
+                Wheels::from_fn(|_, _| rng.normal() * scn.noise_std)
+            } else {
+                Wheels::zeros()
+            };
             let ext = noise + scn.tau_ext;
             let wd = plant.wheels(&x, tau, &ext, &exo0);
             loads.extend_from_slice(wd.loads.as_slice());
@@ -122,9 +149,19 @@ fn rollout_disturbed<'py>(
             d.extend_from_slice(plant.lumped_disturbance(&x, tau, &ext, &exo0).as_slice());
             com.extend_from_slice(exo0.c.as_slice());
             noise_log.extend_from_slice(noise.as_slice());
-            x = plant.step(&x, tau, &ext, [&exo0, &scn.exo(t + 0.5 * dt), &scn.exo(t + dt)], dt);
+            x = plant.step(
+                &x,
+                tau,
+                &ext,
+                [&exo0, &scn.exo(t + 0.5 * dt), &scn.exo(t + dt)],
+                dt,
+            );
             if !x.iter().all(|v| v.is_finite() && v.abs() < 1e6) {
-                return Err(fmwr_core::Error::Diverged { t, step: k, quantity: "state" });
+                return Err(fmwr_core::Error::Diverged {
+                    t,
+                    step: k,
+                    quantity: "state",
+                });
             }
             xs.extend_from_slice(x.as_slice());
         }
@@ -142,7 +179,10 @@ fn rollout_disturbed<'py>(
     Ok(out)
 }
 
-fn metrics_dict<'py>(py: Python<'py>, m: &fmwr_core::metrics::Metrics) -> PyResult<Bound<'py, PyDict>> {
+fn metrics_dict<'py>(
+    py: Python<'py>,
+    m: &fmwr_core::metrics::Metrics,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("rmse", m.rmse.to_vec())?;
     d.set_item("rmse_steady", m.rmse_steady.to_vec())?;
@@ -237,16 +277,23 @@ fn controller_names() -> Vec<&'static str> {
 /// Gain names a controller accepts.
 #[pyfunction]
 fn valid_gains(name: &str) -> PyResult<Vec<&'static str>> {
-    let kind = Kind::from_name(name).ok_or_else(|| value_error(format!("unknown controller '{name}'")))?;
+    let kind =
+        Kind::from_name(name).ok_or_else(|| value_error(format!("unknown controller '{name}'")))?;
     Ok(valid_keys(kind))
 }
 
 /// The ideal weights `W*` for a controller dict and robot parameters (None without weights).
 #[pyfunction]
-fn ideal_weights(params: &Bound<'_, PyDict>, controller: &Bound<'_, PyDict>) -> PyResult<Option<Vec<f64>>> {
+fn ideal_weights(
+    params: &Bound<'_, PyDict>,
+    controller: &Bound<'_, PyDict>,
+) -> PyResult<Option<Vec<f64>>> {
     let p = params_of(params)?;
     let spec = controller_of(controller, 0)?;
-    Ok(spec.ideal_weights(&p).map_err(to_py)?.map(|w| w.as_slice().to_vec()))
+    Ok(spec
+        .ideal_weights(&p)
+        .map_err(to_py)?
+        .map(|w| w.as_slice().to_vec()))
 }
 
 #[pymodule]
@@ -260,6 +307,9 @@ fn _fmwr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(validate_params, m)?)?;
     m.add_function(wrap_pyfunction!(validate_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(validate_controller, m)?)?;
-    m.add("SimulationDiverged", m.py().get_type::<SimulationDiverged>())?;
+    m.add(
+        "SimulationDiverged",
+        m.py().get_type::<SimulationDiverged>(),
+    )?;
     Ok(())
 }

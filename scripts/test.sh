@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Sets up and runs every test: formatting, lints, Rust tests, the no_std build,
+# the Python package (built from source by maturin) with pytest and the stub check.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${PYTHON:-python3}
+
+echo "== installing the package and test dependencies"
+"$PY" -m pip install --quiet --upgrade pip >/dev/null 2>&1 || true
+"$PY" -m pip install --quiet "maturin>=1.5,<2"
+"$PY" -m pip install --quiet -e ".[test]"
+
+echo "== cargo fmt --check"
+cargo fmt --all -- --check
+echo "== cargo clippy -D warnings"
+cargo clippy --workspace --all-targets -- -D warnings
+echo "== cargo test"
+cargo test --workspace --release
+echo "== no_std build of the core"
+cargo build -p fmwr-core --no-default-features --release
+echo "== stub check"
+"$PY" -m mypy.stubtest fmwr._fmwr --allowlist scripts/stubtest-allowlist.txt
+echo "== pytest"
+"$PY" -m pytest -q tests/python
