@@ -1,0 +1,202 @@
+"""Closed-loop behaviour of the controllers (issue 3) and of the learning mode (issue 6)."""
+import numpy as np
+import pytest
+
+import fmwr
+
+# The ideal plant: no slip, no friction, COM at the centre, no noise — the
+# controllers' nominal model is exact, so only the discretisation is left.
+IDEAL = fmwr.Scenario(wheel_ground=fmwr.WheelGround.none(), slip=0.0, duration=30.0, name="ideal")
+
+# On the ideal plant the model is exact, so after the initial transient (time
+# constants below 1 s, 20 s elapsed) what remains is the zero-order-hold error
+# of a 1 ms step, O(dt² |q⃛r|) ~ 1e-7 m, plus the RISE sign-term chatter
+# β1·dt/(ks + 1) / (λ1 m11) ~ 1e-6 m. 1e-4 m / 1e-4 rad is 100× above both and
+# 100× below the ~1e-2 m steady error the slip of Case 1 leaves the non-RISE
+# controllers with, so the bound can fail.
+STEADY_BOUND = 1e-4
+
+
+def steady_max(res, t0=20.0):
+    return np.abs(res.error[res.t >= t0]).max(axis=0)
+
+
+@pytest.mark.parametrize(
+    "controller",
+    ["rise_ac", "robust_rl", "rise_only", "rise_lqr", "lqr", "computed_torque"],
+)
+def test_each_controller_tracks_the_circle_on_the_ideal_plant(controller):
+    res = fmwr.simulate(IDEAL, controller)
+    assert np.all(steady_max(res) < STEADY_BOUND), steady_max(res)
+
+
+def test_ac_only_with_table1_gains_cannot_track_but_learning_mode_can():
+    # Table 1's ηa2 = 50 pins Ŵa at 0.4 % of Ŵc: without RISE there is almost no
+    # feedback, the error grows and the D1 term of (47) blows up (an honest ablation).
+    with pytest.raises(fmwr.SimulationDiverged, match="diverged"):
+        fmwr.simulate(IDEAL, "ac_only")
+    res = fmwr.simulate(IDEAL, "ac_only", learning="extrapolated")
+    assert np.all(steady_max(res) < STEADY_BOUND)
+
+
+def test_rise_rejects_a_constant_matched_disturbance():
+    # Constant wheel torques and a fixed reference heading: once φ has converged,
+    # B(φ) τ_ext is a constant generalised force. RISE's integral drives the error
+    # to zero; the same loop without RISE keeps a steady offset.
+    scn = IDEAL.replace(tau_ext=(0.3, -0.2, 0.1, 0.25), reference=fmwr.Circle(heading=1.5))
+    with_rise = steady_max(fmwr.simulate(scn, "rise_only"))
+    without = steady_max(fmwr.simulate(scn, "lqr"))
+    assert np.all(with_rise < STEADY_BOUND), with_rise
+    assert np.all(without[:2] > 100 * with_rise[:2]), (without, with_rise)
+
+
+FROZEN = dict(eta_c=0.0, eta_a1=0.0, eta_a2=0.0, eta_a=0.0, w0="ideal")
+
+
+@pytest.mark.parametrize("learner,fixed", [("ac_only", "lqr"), ("rise_ac", "rise_lqr")])
+def test_zero_learning_rates_give_exactly_the_fixed_riccati_policy(learner, fixed):
+    a = fmwr.simulate("case2", learner, seed=3, **FROZEN)
+    b = fmwr.simulate("case2", fixed, seed=3)
+    assert np.array_equal(a.tau, b.tau)
+    assert np.array_equal(a.x, b.x)
+    assert np.array_equal(a.Wa[-1], b.W_star)
+
+
+def test_semi_implicit_critic_is_stable_where_explicit_euler_diverges():
+    # Baseline gains: Δt ηc / ν = 1e-3 · 2.3 / 1e-3 = 2.3 > 2.
+    with pytest.raises(fmwr.SimulationDiverged):
+        fmwr.simulate("case1", "robust_rl", critic_step="euler")
+    res = fmwr.simulate("case1", "robust_rl", critic_step="semi_implicit")
+    assert np.all(np.isfinite(res.Wc)) and np.abs(res.Wc).max() < 1e3
+    assert np.all(np.array(res.metrics["rmse_steady"]) < 0.05)
+
+
+@pytest.mark.parametrize("scenario", ["case1", "case2"])
+@pytest.mark.parametrize("controller", fmwr.CONTROLLERS)
+def test_same_scenario_and_seed_give_identical_arrays(scenario, controller):
+    scn = fmwr.Scenario.named(scenario).replace(duration=3.0)
+    a = fmwr.simulate(scn, controller, seed=7)
+    b = fmwr.simulate(scn, controller, seed=7)
+    for name in ("x", "tau", "chi", "d_true", "Wc", "Wa", "bellman"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert repr(a.metrics) == repr(b.metrics)  # repr: NaN == NaN
+
+
+def test_different_seeds_give_different_noise_in_case2():
+    scn = fmwr.Scenario.case2(duration=1.0)
+    a = fmwr.simulate(scn, "rise_only", seed=1)
+    b = fmwr.simulate(scn, "rise_only", seed=2)
+    assert not np.array_equal(a.x, b.x)
+
+
+def test_both_cases_run_for_every_shipped_controller_and_report_metrics():
+    for scenario in ("case1", "case2"):
+        for c in fmwr.CONTROLLERS:
+            try:
+                m = fmwr.simulate(fmwr.Scenario.named(scenario).replace(duration=5.0), c, record=False).metrics
+            except fmwr.SimulationDiverged:
+                assert c == "ac_only"  # the only one that cannot track at Table 1 gains
+                continue
+            for key in ("rmse", "rmse_steady", "max_error", "effort", "effort_l2", "peak_torque", "weight_settle_time", "critic_error"):
+                assert key in m
+            assert m["effort"] > 0 and m["peak_torque"] > 0
+
+
+def test_effort_is_the_integral_of_absolute_torques():
+    res = fmwr.simulate(fmwr.Scenario.case1(duration=2.0), "rise_only")
+    dt = res.scenario.dt
+    assert res.metrics["effort"] == pytest.approx(np.abs(res.tau[:-1]).sum() * dt, rel=1e-12)
+    assert res.metrics["effort_l2"] == pytest.approx(np.linalg.norm(res.tau[:-1], axis=1).sum() * dt, rel=1e-12)
+    rmse = np.sqrt(np.mean(res.error**2, axis=0))
+    np.testing.assert_allclose(res.metrics["rmse"], rmse, rtol=1e-12)
+
+
+def test_rise_estimate_tracks_the_true_lumped_disturbance_in_case1():
+    res = fmwr.simulate("case1", "rise_only")
+    late = res.t >= 20
+    err = np.abs(res.d_hat[late] - res.d_true[late]).mean(axis=0)
+    scale = np.abs(res.d_true[late]).mean(axis=0)
+    assert np.all(err < 0.1 * scale + 0.05), (err, scale)
+
+
+# --- invalid input -------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "gains,field",
+    [
+        (dict(eta_c=-1.0), "eta_c"),
+        (dict(gamma=0.0), "gamma"),
+        (dict(ks=float("nan")), "ks"),
+        (dict(lambda1=-4.0), "lambda1"),
+        (dict(R=0.0), "R"),
+        (dict(Q=[1.0, 2.0]), "Q"),
+        (dict(critic_step="rk4"), "critic_step"),
+        (dict(w0="random"), "w0"),
+        (dict(learning="magic"), "learning"),
+        (dict(learning="extrapolated", n_points=-1), "n_points"),
+        (dict(learning="extrapolated", box_pos=0.0), "box_pos"),
+        (dict(torque_limit=-2.0), "torque_limit"),
+        (dict(bogus=1.0), "bogus"),
+    ],
+)
+def test_invalid_gains_raise_value_error_naming_the_field(gains, field):
+    with pytest.raises(ValueError, match=field):
+        fmwr.simulate(fmwr.Scenario.case1(duration=0.01), "rise_ac", **gains)
+
+
+def test_unknown_controller_names_the_valid_ones():
+    with pytest.raises(ValueError, match="rise_ac"):
+        fmwr.simulate("case1", "pid")
+
+
+@pytest.mark.parametrize(
+    "changes,field",
+    [
+        (dict(duration=0.0), "duration"),
+        (dict(dt=-1e-3), "dt"),
+        (dict(dt=float("nan")), "dt"),
+        (dict(noise_std=-1.0), "noise_std"),
+        (dict(x0=(0, 0, 0)), "x0"),
+        (dict(x0=(0, 0, float("nan"), 0, 0, 0)), "x0"),
+        (dict(com_x=0.25), "com"),
+        (dict(com_y=fmwr.Sinusoids(0.2, (fmwr.Sinusoids.sin(0.2, 1.0),))), "com"),
+        (dict(slip=1.5), "slip"),
+        (dict(reference=fmwr.Circle(radius=-1.0)), "radius"),
+        (dict(tau_ext=(1.0, 2.0)), "tau_ext"),
+        (dict(payload=-20.0), "mass"),
+        (dict(com_x=fmwr.Samples([0.0, 1.0, 0.5], [0.0, 0.0, 0.0])), "increasing"),
+    ],
+)
+def test_invalid_scenarios_raise_value_error_naming_the_field(changes, field):
+    with pytest.raises(ValueError, match=field):
+        fmwr.simulate(fmwr.Scenario.case1().replace(**changes), "rise_only")
+
+
+def test_unknown_scenario_name():
+    with pytest.raises(ValueError, match="case1"):
+        fmwr.simulate("case3", "rise_ac")
+
+
+def test_torque_limit_saturates():
+    res = fmwr.simulate(fmwr.Scenario.case1(duration=2.0), "rise_only", torque_limit=3.0)
+    assert np.abs(res.tau).max() <= 3.0
+    assert res.metrics["peak_torque"] == pytest.approx(3.0)
+
+
+def test_sampled_com_profile_matches_the_equivalent_sinusoid():
+    t = np.linspace(0, 5, 2001)
+    sines = fmwr.Sinusoids(0.0, (fmwr.Sinusoids.sin(0.05, 0.8),))
+    samples = fmwr.Samples(t, sines(t))
+    a = fmwr.simulate(fmwr.Scenario.case1(duration=5.0, com_x=sines), "rise_only")
+    b = fmwr.simulate(fmwr.Scenario.case1(duration=5.0, com_x=samples), "rise_only")
+    np.testing.assert_allclose(a.com, b.com, atol=1e-7)
+    np.testing.assert_allclose(a.x, b.x, atol=1e-4)
+
+
+def test_figure_eight_is_tracked_with_tangent_heading():
+    scn = IDEAL.replace(reference=fmwr.FigureEight(amplitude=1.0, omega=0.4), x0=(0.0, 0.0, 0.8, 0, 0, 0))
+    res = fmwr.simulate(scn, "rise_lqr")
+    assert np.all(steady_max(res) < STEADY_BOUND)
+    # the heading reference is continuous (no 2π jumps)
+    assert np.abs(np.diff(res.q_ref[:, 2])).max() < 0.01
