@@ -16,6 +16,7 @@ from .reference import Circle, FigureEight
 from .result import ResultSet, SimulationResult
 from .scenario import Scenario, WheelGround
 from .simulate import compare, simulate
+from .sweep import sweep
 
 __version__ = "0.1.0"
 
@@ -37,6 +38,7 @@ __all__ = [
     "WheelGround",
     "compare",
     "simulate",
+    "sweep",
     "valid_gains",
     "_fmwr",
 ]

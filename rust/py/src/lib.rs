@@ -4,6 +4,7 @@
 
 mod convert;
 mod errors;
+mod sweep;
 
 use convert::{controller_of, params_of, scenario_of, valid_keys};
 use errors::{to_py, value_error, SimulationDiverged};
@@ -307,6 +308,7 @@ fn _fmwr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(validate_params, m)?)?;
     m.add_function(wrap_pyfunction!(validate_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(validate_controller, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add(
         "SimulationDiverged",
         m.py().get_type::<SimulationDiverged>(),
