@@ -13,8 +13,10 @@ name               what it is
 =================  ==================================================================
 
 Pass ``learning="extrapolated"`` to an actor–critic controller for the learning
-mode (Bellman-error extrapolation; docs/learning.md); its defaults are
-:data:`LEARNING_DEFAULTS`.
+mode (Bellman-error extrapolation; docs/learning.md). Its defaults live in the
+Rust core (``ControllerSpec::extrapolated``): N = 21 points in ±0.5 per coordinate,
+forgetting 15 /s, ``Ŵc = Ŵa = 0`` at start, ``eta_a1 = 8``, ``eta_a2 = 1e-4``, no D1
+cross term, the admissibility guard on.
 """
 from __future__ import annotations
 
@@ -27,16 +29,6 @@ NAMES: List[str] = list(_fmwr.controller_names())
 
 #: Controllers with an online actor–critic.
 LEARNING_CONTROLLERS = ("rise_ac", "robust_rl", "ac_only")
-
-#: Defaults of the learning mode (``learning="extrapolated"``), applied unless overridden.
-LEARNING_DEFAULTS: Dict[str, Any] = {
-    "w0": "zero",
-    "cross_term": False,
-    "n_points": 21,
-    "eta_a1": 10.0,
-    "eta_a2": 1e-4,
-    "forgetting": 5.0,
-}
 
 #: Table 1 of the paper, per controller (documentation; the Rust core holds the same values).
 TABLE1: Dict[str, Dict[str, Any]] = {
@@ -61,10 +53,6 @@ class Controller:
         if name not in NAMES:
             raise ValueError(f"controller must be one of {', '.join(NAMES)} (got {name!r})")
         gains = dict(gains)
-        if gains.get("learning") == "extrapolated":
-            if name not in LEARNING_CONTROLLERS:
-                raise ValueError(f"learning='extrapolated' needs an actor-critic controller ({', '.join(LEARNING_CONTROLLERS)}), not {name!r}")
-            gains = {**LEARNING_DEFAULTS, **gains}
         self.name = name
         self.gains: Dict[str, Any] = gains
         _fmwr.validate_controller(self.to_dict())

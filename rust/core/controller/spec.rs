@@ -117,6 +117,20 @@ impl ControllerSpec {
         }
     }
 
+    /// The learning mode of docs/learning.md for an actor–critic `kind`: Bellman-error
+    /// extrapolation with the defaults of [`Extrapolation`], the critic's weights
+    /// learned from `Ŵc = Ŵa = 0`, the actor following the critic (`ηa1 = 8`,
+    /// `ηa2 = 1e-4`, no D1 cross term: learning-notes pitfall 3).
+    pub fn extrapolated(kind: Kind) -> Self {
+        let mut s = Self::new(kind);
+        s.extrapolation = Some(Extrapolation::default());
+        s.w0 = InitialWeights::Zero;
+        s.ac.cross_term = false;
+        s.ac.eta_a1 = 8.0;
+        s.ac.eta_a2 = 1e-4;
+        s
+    }
+
     /// Build it for a reference, the nominal parameters and the step.
     pub fn build(
         &self,

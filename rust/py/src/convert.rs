@@ -5,7 +5,7 @@
 use crate::errors::{to_py, value_error};
 use fmwr_core::basis::Weights;
 use fmwr_core::controller::{
-    AcGains, ActorCritic, ControllerSpec, CriticStep, Extrapolation, InitialWeights, Kind,
+    AcGains, ActorCritic, ControllerSpec, CriticStep, InitialWeights, Kind,
 };
 use fmwr_core::profile::{Signal, Sine};
 use fmwr_core::reference::{Heading, Reference};
@@ -303,6 +303,7 @@ pub const LEARN_KEYS: &[&str] = &[
     "nu_ls",
     "guard",
     "guard_margin",
+    "escape_tol",
 ];
 pub const COMMON_KEYS: &[&str] = &["torque_limit"];
 
@@ -361,7 +362,26 @@ pub fn controller_of(d: &Dict<'_>, seed: u64) -> PyResult<ControllerSpec> {
             )));
         }
     }
-    let mut spec = ControllerSpec::new(kind);
+    // learning mode first: it changes the defaults of the other gains
+    let learning = match get(d, "learning")? {
+        Some(v) => v
+            .extract::<String>()
+            .map_err(|_| value_error("learning must be 'paper' or 'extrapolated'"))?,
+        None => "paper".into(),
+    };
+    let mut spec = match learning.as_str() {
+        "paper" => ControllerSpec::new(kind),
+        "extrapolated" if matches!(kind, Kind::RiseAc | Kind::RobustRl | Kind::AcOnly) => ControllerSpec::extrapolated(kind),
+        "extrapolated" => {
+            return Err(value_error(format!(
+                "learning='extrapolated' needs an actor-critic controller (rise_ac, robust_rl, ac_only), not {name}"
+            )))
+        }
+        _ => return Err(value_error(format!("learning must be 'paper' or 'extrapolated' (got '{learning}')"))),
+    };
+    if let Some(x) = spec.extrapolation.as_mut() {
+        x.seed = fmwr_core::rng::derive_seed(seed, 2);
+    }
     let ac: &mut AcGains = &mut spec.ac;
     macro_rules! set_f {
         ($target:expr, $key:literal) => {
@@ -403,78 +423,71 @@ pub fn controller_of(d: &Dict<'_>, seed: u64) -> PyResult<ControllerSpec> {
         };
     }
     ac.validate().map_err(to_py)?;
-    // learning mode
-    let learning = match get(d, "learning")? {
-        Some(v) => v.extract::<String>()?,
-        None => "paper".into(),
-    };
-    match learning.as_str() {
-        "paper" => {}
-        "extrapolated" => {
-            let mut x = Extrapolation {
-                seed: fmwr_core::rng::derive_seed(seed, 2),
-                ..Default::default()
-            };
-            if let Some(v) = get(d, "n_points")? {
-                let n: i64 = v
-                    .extract()
-                    .map_err(|_| value_error("n_points must be an integer in [0, 10000]"))?;
-                if !(0..=10_000).contains(&n) {
-                    return Err(value_error(format!(
-                        "n_points must be an integer in [0, 10000] (got {n})"
-                    )));
-                }
-                x.n_points = n as usize;
+    if let Some(mut x) = spec.extrapolation {
+        if let Some(v) = get(d, "n_points")? {
+            let n: i64 = v
+                .extract()
+                .map_err(|_| value_error("n_points must be an integer in [0, 10000]"))?;
+            if !(0..=10_000).contains(&n) {
+                return Err(value_error(format!(
+                    "n_points must be an integer in [0, 10000] (got {n})"
+                )));
             }
-            set_f!(x.box_pos, "box_pos");
-            set_f!(x.box_vel, "box_vel");
-            set_f!(x.eta_c1, "eta_c1");
-            set_f!(x.eta_c2, "eta_c2");
-            set_f!(x.forgetting, "forgetting");
-            set_f!(x.prior, "prior");
-            set_f!(x.nu, "nu_ls");
-            set_f!(x.guard_margin, "guard_margin");
-            if let Some(v) = get(d, "around_current")? {
-                x.around_current = v
-                    .extract()
-                    .map_err(|_| value_error("around_current must be True or False"))?;
-            }
-            if let Some(v) = get(d, "guard")? {
-                x.guard = v
-                    .extract()
-                    .map_err(|_| value_error("guard must be True or False"))?;
-            }
-            x.validate().map_err(to_py)?;
-            spec.extrapolation = Some(x);
+            x.n_points = n as usize;
         }
-        _ => {
-            return Err(value_error(format!(
-                "learning must be 'paper' or 'extrapolated' (got '{learning}')"
-            )))
+        set_f!(x.box_pos, "box_pos");
+        set_f!(x.box_vel, "box_vel");
+        set_f!(x.eta_c1, "eta_c1");
+        set_f!(x.eta_c2, "eta_c2");
+        set_f!(x.forgetting, "forgetting");
+        set_f!(x.prior, "prior");
+        set_f!(x.nu, "nu_ls");
+        set_f!(x.guard_margin, "guard_margin");
+        set_f!(x.escape_tol, "escape_tol");
+        if let Some(v) = get(d, "around_current")? {
+            x.around_current = v
+                .extract()
+                .map_err(|_| value_error("around_current must be True or False"))?;
+        }
+        if let Some(v) = get(d, "guard")? {
+            x.guard = v
+                .extract()
+                .map_err(|_| value_error("guard must be True or False"))?;
+        }
+        x.validate().map_err(to_py)?;
+        spec.extrapolation = Some(x);
+    } else {
+        for key in &LEARN_KEYS[1..] {
+            if get(d, key)?.is_some() {
+                return Err(value_error(format!(
+                    "{key} applies to learning='extrapolated' only"
+                )));
+            }
         }
     }
     if let Some(v) = get(d, "w0")? {
-        spec.w0 =
-            if let Ok(s) = v.extract::<String>() {
-                match s.as_str() {
-                    "ideal" => InitialWeights::Ideal,
-                    "zero" => InitialWeights::Zero,
-                    _ => return Err(value_error(format!(
+        spec.w0 = if let Ok(s) = v.extract::<String>() {
+            match s.as_str() {
+                "ideal" => InitialWeights::Ideal,
+                "zero" => InitialWeights::Zero,
+                _ => {
+                    return Err(value_error(format!(
                         "w0 must be 'ideal', 'zero' or a pair (Wc, Wa) of 21 weights (got '{s}')"
-                    ))),
+                    )))
                 }
-            } else {
-                let pair = v
-                    .cast::<PyTuple>()
-                    .map(|t| t.as_any().clone())
-                    .or_else(|_| v.cast::<PyList>().map(|l| l.as_any().clone()));
-                let pair = pair.map_err(|_| {
-                    value_error("w0 must be 'ideal', 'zero' or a pair (Wc, Wa) of 21 weights")
-                })?;
-                let wc = vec_of(&pair.get_item(0)?, "w0[0] (Wc)", 21, false)?;
-                let wa = vec_of(&pair.get_item(1)?, "w0[1] (Wa)", 21, false)?;
-                InitialWeights::Given(Weights::from_vec(wc), Weights::from_vec(wa))
-            };
+            }
+        } else {
+            let pair = v
+                .cast::<PyTuple>()
+                .map(|t| t.as_any().clone())
+                .or_else(|_| v.cast::<PyList>().map(|l| l.as_any().clone()));
+            let pair = pair.map_err(|_| {
+                value_error("w0 must be 'ideal', 'zero' or a pair (Wc, Wa) of 21 weights")
+            })?;
+            let wc = vec_of(&pair.get_item(0)?, "w0[0] (Wc)", 21, false)?;
+            let wa = vec_of(&pair.get_item(1)?, "w0[1] (Wa)", 21, false)?;
+            InitialWeights::Given(Weights::from_vec(wc), Weights::from_vec(wa))
+        };
     }
     let r = &mut spec.rise;
     if let Some(v) = get(d, "lambda1")? {
