@@ -29,7 +29,8 @@ class SimulationResult:
         loads, slip: ``(N+1, 4)`` wheel normal loads (N) and slip ratios.
         com: ``(N+1, 2)`` COM in the body frame (m). mass: ``(N+1,)`` body mass (kg).
         bellman: ``(N+1,)`` Bellman error δ.
-        Wc, Wa: ``(N+1, 21)`` critic and actor weights (empty ``(N+1, 0)`` without).
+        Wc, Wa: ``(N+1, 21)`` critic and actor weights after the update of step k
+            (empty ``(N+1, 0)`` without).
         W_star: ``(21,)`` ideal weights or None.
         critic_error, actor_error: ``(N+1,)`` ``‖Ŵ − W*‖/‖W*‖`` (NaN without weights).
         guard: ``(N+1,)`` 1 where the admissibility guard refused an actor update.
@@ -67,7 +68,7 @@ class SimulationResult:
         self.Wc: np.ndarray = raw["Wc"]
         self.Wa: np.ndarray = raw["Wa"]
         self.guard: np.ndarray = raw["guard"]
-        if self.W_star is not None and self.Wc.shape[1] == 21:
+        if self.W_star is not None and self.Wc.shape[1] == 21 and self.Wc.shape[0] == self.t.shape[0]:
             n = max(np.linalg.norm(self.W_star), 1e-300)
             self.critic_error = np.linalg.norm(self.Wc - self.W_star, axis=1) / n
             self.actor_error = np.linalg.norm(self.Wa - self.W_star, axis=1) / n
@@ -82,7 +83,8 @@ class SimulationResult:
 
     @property
     def has_weights(self) -> bool:
-        return self.recorded and self.Wc.shape[1] == 21
+        """True when the run recorded actor–critic weights (one row per sample)."""
+        return self.recorded and self.Wc.shape[1] == 21 and self.Wc.shape[0] == self.t.shape[0]
 
     def __repr__(self) -> str:
         m = self.metrics

@@ -151,9 +151,10 @@ pub struct Extrapolation {
     pub nu: f64,
     /// refuse actor updates whose policy is not admissible
     pub guard: bool,
-    /// the guard admits a policy when every eigenvalue of `A − D P(Ŵa)` has real
-    /// part below `−guard_margin` (0: strictly stabilising; `−γ/2`: the
-    /// discounted-cost test of the learning notes, which admits slow growth)
+    /// the guard admits a policy when every eigenvalue of the sampled closed loop has
+    /// modulus below `exp(−guard_margin Δt)` (≈ continuous eigenvalues with real part
+    /// below `−guard_margin`; 0: strictly stabilising; `−γ/2`: the discounted-cost test
+    /// of the learning notes, which admits slow growth)
     pub guard_margin: f64,
     /// after a refusal, jump to the critic's policy if the critic's relative Bellman
     /// residual `Σδi²/Σci²` at the points is below this and that policy is admissible
@@ -490,14 +491,25 @@ impl ActorCritic {
         Acl
     }
 
-    /// Is the policy of `Wa` admissible: every eigenvalue of `A − D P(Wa)` with
-    /// real part below `−guard_margin`?
+    /// Is the policy of `Wa` admissible: does it stabilise the nominal error dynamics
+    /// *as sampled by the controller*? With a zero-order hold over Δt and `A² = 0`,
+    /// `e_{k+1} = [I + Δt A − (Δt I + Δt²/2 A) D P(Wa)] e_k`; every eigenvalue must have
+    /// modulus below `exp(−guard_margin Δt)`. (As Δt → 0 this is `A − D P` Hurwitz; at
+    /// Δt > 0 it also refuses gains too high for the loop rate.)
     pub fn admissible(&self, Wa: &Weights) -> bool {
         let margin = self.extrapolation.map(|x| x.guard_margin).unwrap_or(0.0);
-        let Acl = self.closed_loop(Wa);
-        match nalgebra::linalg::Schur::try_new(Acl, 1e-12, 200) {
-            Some(schur) => schur.complex_eigenvalues().iter().all(|l| l.re < -margin),
+        let h = self.dt;
+        let mut A = Mat6::zeros();
+        for i in 0..3 {
+            A[(i, i + 3)] = 1.0;
+        }
+        let DP = A - self.closed_loop(Wa); // = D P(Wa), lower rows only
+        let Phi = Mat6::identity() + A * h - (Mat6::identity() * h + A * (0.5 * h * h)) * DP;
+        let bound = libm::exp(-margin * h);
+        match nalgebra::linalg::Schur::try_new(Phi, 1e-14, 500) {
+            Some(schur) => schur.complex_eigenvalues().iter().all(|l| l.norm() < bound),
             None => false,
         }
+    }
     }
 }
