@@ -1,10 +1,12 @@
 """The plant of Section 2: ``M(Rc) q̈ + C q̇ + D = B τ``, fixed-step RK4."""
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
-from typing import Optional, Sequence, Tuple
+from typing import Optional, Tuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _fmwr
 from .params import RobotParams
@@ -21,12 +23,28 @@ def _torques(tau: object) -> np.ndarray:
 
 
 def _state(x0: object) -> np.ndarray:
-    a = np.ascontiguousarray(x0, dtype=np.float64).reshape(-1)
+    a = np.ascontiguousarray(x0, dtype=np.float64)
     if a.shape != (6,):
         raise ValueError(f"x0 must have shape (6,) = [x, y, phi, xdot, ydot, phidot] (got {a.shape})")
     if not np.all(np.isfinite(a)):
         raise ValueError("x0 must be finite (got NaN or inf)")
     return a
+
+
+def _com(com: object, a: float, b: float) -> Tuple[float, float]:
+    try:
+        c = [float(v) for v in com]  # type: ignore[attr-defined]
+    except (TypeError, ValueError):
+        c = []
+    if len(c) != 2 or not all(np.isfinite(c)):
+        raise ValueError(f"com must be finite (rx, ry) in m with |rx| < a = {a}, |ry| < b = {b} (got {com!r})")
+    return (c[0], c[1])
+
+
+def _seed(seed: object) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or not 0 <= int(seed) < 2**64:
+        raise ValueError(f"seed must be an integer in [0, 2**64) (got {seed!r})")
+    return int(seed)
 
 
 @dataclass
@@ -62,7 +80,7 @@ class Plant:
     def __init__(self, params: Optional[RobotParams] = None) -> None:
         self.params = params if params is not None else RobotParams()
 
-    def rollout(self, x0: Sequence[float], tau: np.ndarray, dt: float, com: Tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    def rollout(self, x0: ArrayLike, tau: ArrayLike, dt: float, com: Tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
         """Integrate the ideal plant (``D = 0``, constant COM) by RK4.
 
         Args:
@@ -79,16 +97,20 @@ class Plant:
             ValueError: bad shapes, non-finite values, ``dt <= 0``, COM outside the footprint.
             SimulationDiverged: the state became non-finite (the message gives step and time).
         """
-        if not (isinstance(dt, (int, float)) and np.isfinite(dt) and dt > 0):
+        if isinstance(dt, bool) or not (isinstance(dt, numbers.Real) and np.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be finite and > 0 s (got {dt!r})")
-        com_t = tuple(float(c) for c in com)
-        if len(com_t) != 2:
-            raise ValueError(f"com must be (rx, ry) in m (got {com!r})")
+        com_t = _com(com, self.params.a, self.params.b)
         return _fmwr.rollout(self.params.to_dict(), _state(x0), _torques(tau), float(dt), com_t)  # type: ignore[no-any-return]
 
-    def rollout_disturbed(self, scenario: Scenario, tau: np.ndarray, seed: int = 0) -> DisturbedRollout:
+    def rollout_disturbed(self, scenario: Scenario, tau: ArrayLike, seed: int = 0) -> DisturbedRollout:
         """Integrate the full plant of ``scenario`` (slip, friction, moving COM and mass, noise)
         open-loop under ``tau`` (``(N, 4)``, N·m), with steps of ``scenario.dt`` from
-        ``scenario.x0``. The scenario's ``params`` are used (not ``self.params``)."""
-        d = _fmwr.rollout_disturbed(scenario.to_dict(), _torques(tau), int(seed))
+        ``scenario.x0``. The scenario's ``params`` are used (not ``self.params``).
+
+        Raises:
+            ValueError: bad ``tau`` or ``seed`` (an integer in [0, 2**64)), a COM that leaves
+                the footprint or a mass profile that reaches 0 during the run.
+            SimulationDiverged: the state became non-finite (the message gives step and time).
+        """
+        d = _fmwr.rollout_disturbed(scenario.to_dict(), _torques(tau), _seed(seed))
         return DisturbedRollout(**d)

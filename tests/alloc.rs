@@ -1,0 +1,271 @@
+//! The plant step and every controller step are heap-free: a counting global
+//! allocator around `System` sees no allocation in 10,000 steps of each.
+//!
+//! An integration test is its own crate, so the `#[global_allocator]` here affects
+//! this test binary only. Only the measuring thread is counted (the test harness
+//! runs other tests and prints from other threads), and measured sections are
+//! serialised so the shared counter belongs to one of them at a time.
+//!
+//! Run: `cargo test --release --test alloc`.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::hint::black_box;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+use fmwr_core::controller::{Controller, ControllerSpec, Extrapolation, InitialWeights, Kind};
+use fmwr_core::plant::Exo;
+use fmwr_core::profile::{Signal, Sine};
+use fmwr_core::reference::Reference;
+use fmwr_core::rng::Rng;
+use fmwr_core::wheel_ground::WheelGround;
+use fmwr_core::{Plant, PlantConfig, RobotParams, State, Vec2, Wheels};
+
+struct Counting;
+
+/// Allocations (alloc, alloc_zeroed, realloc) made by an armed thread.
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+/// One measured section at a time.
+static MEASURE: Mutex<()> = Mutex::new(());
+
+thread_local! {
+    // const-initialised, no destructor: safe to touch from inside the allocator
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+}
+
+#[inline]
+fn note() {
+    if ARMED.try_with(Cell::get).unwrap_or(false) {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
+// SAFETY: every call is forwarded unchanged to `System`; the counter has no
+// effect on the memory handed out.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        note();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Run `f` and return how many allocations this thread made meanwhile.
+fn allocations_in(f: impl FnOnce()) -> usize {
+    let _guard = MEASURE.lock().unwrap_or_else(|e| e.into_inner());
+    ALLOCS.store(0, Ordering::SeqCst);
+    ARMED.with(|a| a.set(true));
+    f();
+    ARMED.with(|a| a.set(false));
+    ALLOCS.load(Ordering::SeqCst)
+}
+
+const STEPS: usize = 10_000;
+const DT: f64 = 1e-3;
+
+fn sine(amp: f64, omega: f64, phase: f64) -> Sine {
+    Sine { amp, omega, phase }
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    let n = allocations_in(|| {
+        let v: Vec<f64> = black_box(vec![1.0; 16]);
+        black_box(v);
+    });
+    assert!(n >= 1, "the counting allocator missed a Vec allocation");
+}
+
+#[test]
+fn plant_steps_do_not_allocate() {
+    let cfg = PlantConfig {
+        params: RobotParams::default(),
+        wheel_ground: WheelGround::default_cases(),
+        com_dynamics: true,
+    };
+    let plant = Plant::new(cfg).unwrap();
+    // Case 2's COM path (eq. 44), a sampled mass profile and the case slip level
+    let com_x = Signal::sines(
+        "com_x",
+        0.0,
+        &[
+            sine(0.05, 0.8, 0.0),
+            sine(0.025, 1.5, core::f64::consts::FRAC_PI_2),
+            sine(0.03, 2.5, 0.0),
+        ],
+    )
+    .unwrap();
+    let com_y = Signal::sines(
+        "com_y",
+        0.0,
+        &[
+            sine(0.03, 0.3, 0.0),
+            sine(0.06, 1.2, 1.0),
+            sine(0.05, 2.8, 0.0),
+        ],
+    )
+    .unwrap();
+    let mass_t: Vec<f64> = (0..=20).map(|k| k as f64).collect();
+    let mass_v: Vec<f64> = mass_t
+        .iter()
+        .map(|t| 12.0 + 3.0 * (0.5 * t).sin())
+        .collect();
+    let mass = Signal::samples("mass", &mass_t, &mass_v).unwrap();
+    let exo = |t: f64| {
+        let (cx, cy) = (com_x.eval(t), com_y.eval(t));
+        Exo {
+            c: Vec2::new(cx.v, cy.v),
+            cd: Vec2::new(cx.d, cy.d),
+            cdd: Vec2::new(cx.dd, cy.dd),
+            mb: mass.eval(t).v,
+            rho0: 0.1,
+        }
+    };
+    let mut rng = Rng::new(7);
+    let mut x = State::new(0.1, -0.2, 0.3, 0.2, 0.0, 0.5);
+    let mut acc = 0.0;
+    let n = allocations_in(|| {
+        for k in 0..STEPS {
+            let t = k as f64 * DT;
+            let tau = Wheels::new(
+                (0.7 * t).sin(),
+                -(0.5 * t).cos(),
+                0.8 * (1.1 * t).sin(),
+                0.3,
+            ) * 0.5
+                - Wheels::from_fn(|i, _| 0.1 * x[3 + i % 3]);
+            let noise = Wheels::from_fn(|_, _| 1.5 * rng.normal());
+            let (e0, e1, e2) = (exo(t), exo(t + 0.5 * DT), exo(t + DT));
+            plant.check_exo(t, &e0).unwrap();
+            let wd = plant.wheels(&x, &tau, &noise, &e0);
+            let d = plant.lumped_disturbance(&x, &tau, &noise, &e0);
+            acc += wd.slip.sum() + d.norm() + plant.kinetic_energy(&x, &e0);
+            x = plant.step(&x, &tau, &noise, [&e0, &e1, &e2], DT);
+        }
+    });
+    assert!(x.iter().all(|v| v.is_finite()) && acc.is_finite());
+    black_box((x, acc));
+    assert_eq!(n, 0, "the plant step allocated {n} times in {STEPS} steps");
+}
+
+fn specs() -> Vec<(String, ControllerSpec)> {
+    let mut v: Vec<(String, ControllerSpec)> = Kind::ALL
+        .iter()
+        .map(|&k| (k.name().to_string(), ControllerSpec::new(k)))
+        .collect();
+    for kind in [Kind::RiseAc, Kind::RobustRl, Kind::AcOnly] {
+        let mut spec = ControllerSpec::new(kind);
+        spec.extrapolation = Some(Extrapolation {
+            n_points: 21,
+            ..Default::default()
+        });
+        spec.w0 = InitialWeights::Zero;
+        v.push((format!("{} (extrapolation, W0 = 0)", kind.name()), spec));
+    }
+    let mut limited = ControllerSpec::new(Kind::RiseAc);
+    limited.torque_limit = 2.0;
+    v.push(("rise_ac (torque limit)".to_string(), limited));
+    v
+}
+
+/// A state near the reference that drifts slowly around it.
+fn measured(reference: &Reference, t: f64) -> State {
+    let r = reference.eval(t);
+    State::new(
+        r.q[0] + 0.05 * (0.3 * t).sin(),
+        r.q[1] - 0.03 * (0.2 * t).cos(),
+        r.q[2] + 0.02 * (0.5 * t).sin(),
+        r.qd[0] + 0.015 * (0.3 * t).cos(),
+        r.qd[1] + 0.006 * (0.2 * t).sin(),
+        r.qd[2] + 0.01 * (0.5 * t).cos(),
+    )
+}
+
+#[test]
+fn controller_steps_do_not_allocate() {
+    let params = RobotParams::default();
+    let reference = Reference::default();
+    let mut failures = Vec::new();
+    for (name, spec) in specs() {
+        let mut ctrl = spec.build(reference, &params, DT).unwrap();
+        let mut sum = 0.0;
+        let n = allocations_in(|| {
+            for k in 0..STEPS {
+                let t = k as f64 * DT;
+                let info = ctrl.step(t, &measured(&reference, t));
+                sum += info.tau.sum() + info.bellman;
+                if let Some((wc, wa)) = ctrl.weights() {
+                    sum += wc[0] + wa[0];
+                }
+            }
+        });
+        black_box(sum);
+        if n != 0 {
+            failures.push(format!("{name}: {n} allocations in {STEPS} steps"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("; "));
+}
+
+#[test]
+fn closed_loop_does_not_allocate() {
+    let params = RobotParams::default();
+    let reference = Reference::default();
+    let plant = Plant::new(PlantConfig {
+        params,
+        wheel_ground: WheelGround::default_cases(),
+        com_dynamics: true,
+    })
+    .unwrap();
+    let mut spec = ControllerSpec::new(Kind::RiseAc);
+    spec.extrapolation = Some(Extrapolation {
+        n_points: 21,
+        ..Default::default()
+    });
+    spec.w0 = InitialWeights::Zero;
+    let mut ctrl = spec.build(reference, &params, DT).unwrap();
+    let com = |t: f64| Exo {
+        c: Vec2::new(0.1 * (0.5 * t).sin(), 0.08 * (0.3 * t).cos()),
+        cd: Vec2::new(0.05 * (0.5 * t).cos(), -0.024 * (0.3 * t).sin()),
+        cdd: Vec2::new(-0.025 * (0.5 * t).sin(), -0.0072 * (0.3 * t).cos()),
+        mb: 12.0,
+        rho0: 0.1,
+    };
+    let mut rng = Rng::new(3);
+    let mut x = measured(&reference, 0.0);
+    let n = allocations_in(|| {
+        for k in 0..STEPS {
+            let t = k as f64 * DT;
+            let tau = ctrl.step(t, &x).tau;
+            let noise = Wheels::from_fn(|_, _| 0.5 * rng.normal());
+            x = plant.step(
+                &x,
+                &tau,
+                &noise,
+                [&com(t), &com(t + 0.5 * DT), &com(t + DT)],
+                DT,
+            );
+        }
+    });
+    black_box(x);
+    assert!(x.iter().all(|v| v.is_finite()));
+    assert_eq!(n, 0, "the closed loop allocated {n} times in {STEPS} steps");
+}
