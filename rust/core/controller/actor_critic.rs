@@ -511,5 +511,4 @@ impl ActorCritic {
             None => false,
         }
     }
-    }
 }
