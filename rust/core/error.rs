@@ -27,6 +27,18 @@ pub enum Error {
         /// half track b (m)
         b: f64,
     },
+    /// A COM profile can leave the support rectangle (checked before a run from
+    /// the profile's bound `|offset| + Σ|amplitude|`, or its largest sample).
+    ComProfileOutsideFootprint {
+        /// bound of |cx(t)| (m)
+        cx_bound: f64,
+        /// bound of |cy(t)| (m)
+        cy_bound: f64,
+        /// half wheelbase a (m)
+        a: f64,
+        /// half track b (m)
+        b: f64,
+    },
     /// The mass profile made the body mass non-positive.
     NonPositiveMass {
         /// time (s)
@@ -55,6 +67,11 @@ impl fmt::Display for Error {
                 f,
                 "com = ({cx:.4}, {cy:.4}) m at t = {t:.4} s is outside the support rectangle \
                  |cx| < a = {a}, |cy| < b = {b} (eq. 3)"
+            ),
+            Error::ComProfileOutsideFootprint { cx_bound, cy_bound, a, b } => write!(
+                f,
+                "com profile can reach |cx| = {cx_bound:.4} m, |cy| = {cy_bound:.4} m: outside the \
+                 support rectangle |cx| < a = {a}, |cy| < b = {b} (eq. 3)"
             ),
             Error::NonPositiveMass { t, mb } => {
                 write!(f, "mass profile gives mb = {mb} kg at t = {t:.4} s; it must stay > 0")

@@ -130,6 +130,18 @@ impl<'a> Signal<'a> {
         }
     }
 
+    /// A lower bound of `s(t)` over all t (exact for constants).
+    pub fn lower_bound(&self) -> f64 {
+        match self {
+            Signal::Sines { offset, terms, n } => {
+                *offset - terms[..*n].iter().map(|s| abs(s.amp)).sum::<f64>()
+            }
+            Signal::Samples { v, .. } => v
+                .iter()
+                .fold(f64::INFINITY, |m, x| if *x < m { *x } else { m }),
+        }
+    }
+
     /// `s(t)`, `ṡ(t)`, `s̈(t)`.
     pub fn eval(&self, time: f64) -> Value3 {
         match self {

@@ -74,12 +74,19 @@ impl<'a> Scenario<'a> {
         let p = &self.plant.params;
         let (bx, by) = (self.com[0].bound(), self.com[1].bound());
         if bx >= p.a || by >= p.b {
-            return Err(Error::ComOutsideFootprint {
-                t: f64::NAN,
-                cx: bx,
-                cy: by,
+            return Err(Error::ComProfileOutsideFootprint {
+                cx_bound: bx,
+                cy_bound: by,
                 a: p.a,
                 b: p.b,
+            });
+        }
+        if self.mass.lower_bound() <= 0.0 {
+            return Err(Error::InvalidParameter {
+                name: "payload",
+                value: self.mass.lower_bound(),
+                expected:
+                    "such that the body mass mb + payload(t) stays > 0 kg (value: its lower bound)",
             });
         }
         if self.slip.bound() >= 1.0 {

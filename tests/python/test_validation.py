@@ -85,7 +85,7 @@ def test_rollout_com_malformed(com) -> None:
     ids=["x_const", "x_const_neg", "y_const", "y_Constant", "x_sines", "y_sines", "y_samples"],
 )
 def test_scenario_com_outside_footprint(changes) -> None:
-    with pytest.raises(ValueError, match=r"^com = .*" + FOOTPRINT):
+    with pytest.raises(ValueError, match=r"^com.*" + FOOTPRINT):
         fmwr.Scenario(**changes)
 
 
@@ -219,9 +219,9 @@ def test_wheel_ground(field: str, bad: float, expected: str) -> None:
 
 def test_mass_profile_reaching_zero() -> None:
     # 12 kg + 20 sin(t) kg is negative from t = π + asin(0.6)
-    scn = fmwr.Scenario(payload=fmwr.Sinusoids(0.0, (fmwr.Sinusoids.sin(20.0, 1.0),)), duration=5.0)
-    with pytest.raises(ValueError, match=r"^mass profile gives mb = -?[0-9.e-]+ kg at t = 3\.7\d* s; it must stay > 0"):
-        fmwr.Plant().rollout_disturbed(scn, np.zeros((5000, 4)))
+    # is refused when the scenario is made, from the profile's lower bound 12 − 20 kg
+    with pytest.raises(ValueError, match=r"^payload must be such that the body mass mb \+ payload\(t\) stays > 0 kg .*\(got -8\)"):
+        fmwr.Scenario(payload=fmwr.Sinusoids(0.0, (fmwr.Sinusoids.sin(20.0, 1.0),)), duration=5.0)
 
 
 def test_samples_profile_times() -> None:
@@ -267,10 +267,6 @@ def test_rollout_disturbed_diverges() -> None:
         fmwr.Plant().rollout_disturbed(scn, np.full((1000, 4), 1e8))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="core Scenario::validate reports a profile's bound as the COM and 't = NaN s' (rust/core/sim.rs, error.rs)",
-)
 def test_scenario_com_message_has_no_nan_time() -> None:
     with pytest.raises(ValueError) as info:
         fmwr.Scenario(com_x=fmwr.Sinusoids(0.1, (fmwr.Sinusoids.sin(0.1, 1.0),)))
