@@ -4,9 +4,7 @@
 
 use crate::errors::{to_py, value_error};
 use fmwr_core::basis::Weights;
-use fmwr_core::controller::{
-    AcGains, ActorCritic, ControllerSpec, CriticStep, InitialWeights, Kind,
-};
+use fmwr_core::controller::{AcGains, ControllerSpec, CriticStep, InitialWeights, Kind};
 use fmwr_core::profile::{Signal, Sine};
 use fmwr_core::reference::{Heading, Reference};
 use fmwr_core::sim::Scenario;
@@ -506,7 +504,7 @@ pub fn controller_of(d: &Dict<'_>, seed: u64) -> PyResult<ControllerSpec> {
     if let Some(v) = get(d, "torque_limit")? {
         if !v.is_none() {
             spec.torque_limit = f(&v, "torque_limit")?;
-            if !(spec.torque_limit > 0.0) {
+            if spec.torque_limit.is_nan() || spec.torque_limit <= 0.0 {
                 return Err(value_error(format!(
                     "torque_limit must be > 0 N·m or None (got {})",
                     spec.torque_limit
@@ -514,6 +512,5 @@ pub fn controller_of(d: &Dict<'_>, seed: u64) -> PyResult<ControllerSpec> {
             }
         }
     }
-    let _ = ActorCritic::ideal; // W* is computed by the spec
     Ok(spec)
 }

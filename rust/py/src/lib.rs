@@ -8,7 +8,7 @@ mod sweep;
 
 use convert::{controller_of, params_of, scenario_of, valid_keys};
 use errors::{to_py, value_error, SimulationDiverged};
-use fmwr_core::controller::{Controller, Kind};
+use fmwr_core::controller::Kind;
 use fmwr_core::sim::{run, Recording};
 use fmwr_core::{Exo, Plant, PlantConfig, State, Wheels};
 use numpy::ndarray::Array2;
@@ -60,7 +60,7 @@ fn check_dt(dt: f64) -> PyResult<()> {
 }
 
 fn rows<'py>(py: Python<'py>, v: Vec<f64>, width: usize) -> PyResult<Bound<'py, PyAny>> {
-    let n = if width == 0 { 0 } else { v.len() / width };
+    let n = v.len().checked_div(width).unwrap_or(0);
     let a = Array2::from_shape_vec((n, width), v).map_err(|e| value_error(e.to_string()))?;
     Ok(a.into_pyarray(py).into_any())
 }
@@ -247,7 +247,6 @@ fn simulate<'py>(
     if let Some(r) = res.recording {
         recording_dict(py, r, &out)?;
     }
-    let _ = ctrl.weights();
     Ok(out)
 }
 
