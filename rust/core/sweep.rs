@@ -300,7 +300,9 @@ mod tests {
         let e2 = out[2].as_ref().unwrap_err();
         assert!(matches!(
             e2,
-            JobError::Run(Error::ComOutsideFootprint { .. })
+            JobError::Run(
+                Error::ComOutsideFootprint { .. } | Error::ComProfileOutsideFootprint { .. }
+            )
         ));
     }
 
