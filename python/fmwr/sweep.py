@@ -264,22 +264,23 @@ class _Bar:
 
 
 def _progress_bar(total: int, label: str) -> Callable[[int, int], None]:
-    """fmwr.progress's bar where that module exists (tqdm-like ``update(n)``), else :class:`_Bar`."""
+    """A ``(done, total)`` callback drawing :class:`fmwr.progress.Progress` where that
+    module exists, else the local :class:`_Bar`."""
     try:
-        from . import progress as _p  # type: ignore[attr-defined]
-
-        bar = _p.ProgressBar(total=total, desc=label)
-        state = {"done": 0}
-
-        def cb(done: int, total: int) -> None:
-            bar.update(done - state["done"])
-            state["done"] = done
-            if done >= total:
-                bar.close()
-
-        return cb
-    except Exception:  # the module is absent or has another API: the local bar
+        from .progress import Progress
+    except ImportError:  # pragma: no cover - fmwr.progress ships with fmwr
         return _Bar(total, label)
+    bar = Progress(total, label, enabled=True)
+    seen = [0]
+
+    def cb(done: int, total: int) -> None:
+        if done > seen[0]:
+            bar.update(done - seen[0])
+            seen[0] = done
+        if done >= total:
+            bar.close()
+
+    return cb
 
 
 # -- the result -----------------------------------------------------------------------

@@ -1,0 +1,136 @@
+//! A tiny driver for instruction counts: `callgrind_step MODE M` runs M steps of
+//! one controller along a recorded Case 2 trajectory (fixed setup, so that the
+//! difference of the counts for 2M and M steps divided by M is the cost of a step).
+//!
+//! MODE: `rise_ac` (paper mode), `learn21` (RISE-AC, learning mode, N = 21, zero
+//! initial weights), `rise_only`, or `loop` (the whole `sim::run` loop step of
+//! RISE-AC on Case 2: M steps of a run of M·dt seconds).
+//!
+//! ```text
+//! cargo bench --bench callgrind_step --no-run        # prints the executable's path
+//! valgrind --tool=callgrind --callgrind-out-file=cg.M  <exe> rise_ac 10000
+//! valgrind --tool=callgrind --callgrind-out-file=cg.2M <exe> rise_ac 20000
+//! ```
+//! Under `cargo bench` (args `--bench`) it runs 1000 steps of each mode as a smoke test.
+//! Results: docs/performance.md §Instruction counts.
+use fmwr_core::controller::{Controller, ControllerSpec, Extrapolation, InitialWeights, Kind};
+use fmwr_core::profile::{Signal, Sine};
+use fmwr_core::reference::Reference;
+use fmwr_core::sim::{run, Scenario};
+use fmwr_core::wheel_ground::WheelGround;
+use fmwr_core::{PlantConfig, RobotParams, State, Wheels};
+use std::f64::consts::FRAC_PI_2;
+use std::hint::black_box;
+
+fn s(amp: f64, omega: f64, cos: bool) -> Sine {
+    Sine {
+        amp,
+        omega,
+        phase: if cos { FRAC_PI_2 } else { 0.0 },
+    }
+}
+
+fn case2(duration: f64) -> Scenario<'static> {
+    Scenario {
+        plant: PlantConfig {
+            params: RobotParams::default(),
+            wheel_ground: WheelGround::default_cases(),
+            com_dynamics: true,
+        },
+        reference: Reference::default(),
+        x0: State::new(1.5, 1.5, 1.4, 0.0, 0.0, 0.0),
+        com: [
+            Signal::sines(
+                "com_x",
+                0.0,
+                &[
+                    s(0.05, 0.8, false),
+                    s(0.025, 1.5, true),
+                    s(0.03, 2.5, false),
+                ],
+            )
+            .unwrap(),
+            Signal::sines(
+                "com_y",
+                0.0,
+                &[
+                    s(0.03, 0.3, false),
+                    s(0.06, 1.2, true),
+                    s(0.05, 2.8, false),
+                    s(0.02, 3.5, true),
+                ],
+            )
+            .unwrap(),
+        ],
+        mass: Signal::sines("mass", 12.0, &[s(3.0, 0.5, false)]).unwrap(),
+        slip: Signal::sines("slip", 0.1, &[s(0.05, 0.5, false)]).unwrap(),
+        noise_std: 1.5,
+        tau_ext: Wheels::zeros(),
+        duration,
+        dt: 1e-3,
+        seed: 0,
+    }
+}
+
+fn spec(mode: &str) -> ControllerSpec {
+    match mode {
+        "learn21" => {
+            let mut sp = ControllerSpec::new(Kind::RiseAc);
+            sp.extrapolation = Some(Extrapolation {
+                n_points: 21,
+                ..Default::default()
+            });
+            sp.w0 = InitialWeights::Zero;
+            sp
+        }
+        "rise_only" => ControllerSpec::new(Kind::RiseOnly),
+        _ => ControllerSpec::new(Kind::RiseAc),
+    }
+}
+
+fn steps(mode: &str, m: usize) -> f64 {
+    if mode == "loop" {
+        let scn = case2(m as f64 * 1e-3);
+        let sp = spec("rise_ac");
+        let mut c = sp.build(scn.reference, &scn.plant.params, scn.dt).unwrap();
+        let out = run(&scn, &mut c, None, false).unwrap();
+        return out.metrics.rmse[0];
+    }
+    // Fixed setup: a 20 s recorded trajectory, whatever M.
+    let scn = case2(20.0);
+    let rec = {
+        let sp = spec("rise_only");
+        let mut c = sp.build(scn.reference, &scn.plant.params, scn.dt).unwrap();
+        run(&scn, &mut c, None, true).unwrap().recording.unwrap()
+    };
+    let traj: Vec<(f64, State)> = rec
+        .t
+        .iter()
+        .zip(rec.x.chunks_exact(6))
+        .map(|(t, x)| (*t, State::from_column_slice(x)))
+        .collect();
+    let sp = spec(mode);
+    let mut c = sp.build(scn.reference, &scn.plant.params, scn.dt).unwrap();
+    let mut acc = 0.0;
+    for k in 0..m {
+        let (t, x) = &traj[k % traj.len()];
+        acc += black_box(c.step(*t, black_box(x))).tau[0];
+    }
+    acc
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with('-'))
+        .collect();
+    if args.is_empty() {
+        for mode in ["rise_ac", "learn21", "rise_only", "loop"] {
+            println!("callgrind_step {mode} 1000: {}", steps(mode, 1000));
+        }
+        return;
+    }
+    let mode = args[0].as_str();
+    let m: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(10_000);
+    println!("callgrind_step {mode} {m}: {}", steps(mode, m));
+}
