@@ -7,17 +7,18 @@
 //! the controllers see are those of a recorded Case 2 run (seed 0), the plant's
 //! are drawn by `fmwr_core::rng::Rng` (seed 42).
 //!
-//! Results (medians; docs/performance.md has the full table and the targets):
+//! Results (docs/performance.md has the full table, the targets and the latency percentiles):
 //!
-//! | version | machine | bench | median |
-//! |---|---|---|---|
-//! | 0.1.0 (0546202) | Intel Xeon (Sapphire Rapids, KVM, 2 vCPU), rustc 1.95 | plant/deriv | 64 ns |
-//! | | | plant/rk4_step | 260 ns |
-//! | | | controller_step/rise_ac | 0.94 µs |
-//! | | | controller_step/rise_only | 41 ns |
-//! | | | learning_step_n21/rise_ac | 17.6 µs |
-//! | | | case2_run/rise_ac | 88 ms |
-//! | | | case2_run/rise_only | 39 ms |
+//! | version | machine | bench | median | p99 (latency table) |
+//! |---|---|---|---|---|
+//! | 0.1.0 (2f55ca0) | Intel Xeon (lscpu "Intel(R) Xeon(R) Processor"), KVM, 2 vCPU, rustc 1.95 | plant/deriv | 153 ns | |
+//! | | | plant/rk4_step | 657 ns | |
+//! | | | controller_step/rise_ac | 743 ns | 0.85 µs |
+//! | | | controller_step/rise_only | 53 ns | 0.09 µs |
+//! | | | learning_step_n21/rise_ac | 7.6 µs | 10.5 µs |
+//! | | | loop step rise_ac (latency table) | 1.52 µs (p50) | 1.70 µs |
+//! | | | case2_run/rise_ac | 80.5 ms | |
+//! | | | case2_run/rise_only | 43.7 ms | |
 use criterion::{criterion_group, BenchmarkId, Criterion};
 use fmwr_core::controller::{
     AnyController, Controller, ControllerSpec, Extrapolation, InitialWeights, Kind,

@@ -106,12 +106,17 @@ def first_call() -> Dict[str, float]:
         "fmwr.simulate('case2', 'rise_ac', record=False); t2 = time.perf_counter();"
         "print(t1 - t0, t2 - t1, t2 - t0)"
     )
+    # Byte-code caching on, as in a normal install (PYTHONDONTWRITEBYTECODE would make
+    # every import recompile fmwr's sources); the first run fills the cache.
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     runs = []
-    for _ in range(3):
-        p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    for _ in range(4):
+        p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
         runs.append([float(v) for v in p.stdout.split()])
-    best = min(runs, key=lambda r: r[2])
-    return {"import_s": best[0], "first_simulate_s": best[1], "import_and_first_simulate_s": best[2]}
+    best = min(runs[1:], key=lambda r: r[2])
+    med = sorted(runs[1:], key=lambda r: r[2])[1]
+    return {"import_s": best[0], "first_simulate_s": best[1], "import_and_first_simulate_s": best[2],
+            "import_and_first_simulate_s_median": med[2], "cold_cache_s": runs[0][2]}
 
 
 def main() -> int:
@@ -182,12 +187,16 @@ def main() -> int:
         ri.run_numba(ri.Model(scn.to_dict(), gains, n_steps=10), noise[:11])
         warm = time.perf_counter() - t0
         tb = _timeit(lambda: ri.run_numba(ri.Model(scn.to_dict(), gains), noise), args.repeat)
+        pre = ri.Model(scn.to_dict(), gains)
+        tk = _timeit(lambda: ri.run_numba(pre, noise), args.repeat)
         report["numba"] = {"warmup_s": warm, "run_s_median": statistics.median(tb), "run_s_p99": _pct(tb, 99),
-                           "run_s_max": max(tb), "step_us": statistics.median(tb) / n * 1e6}
+                           "run_s_max": max(tb), "step_us": statistics.median(tb) / n * 1e6,
+                           "kernel_run_s_median": statistics.median(tk), "kernel_step_us": statistics.median(tk) / n * 1e6}
     del m
     report["speedup_vs_numpy"] = report["numpy"]["step_us"] / report["fmwr"]["step_us"]
     if have_numba:
         report["speedup_vs_numba"] = report["numba"]["step_us"] / report["fmwr"]["step_us"]
+        report["speedup_vs_numba_kernel"] = report["numba"]["kernel_step_us"] / report["fmwr"]["step_us"]
     report["first_call"] = first_call()
 
     f = report["fmwr"]
@@ -196,13 +205,17 @@ def main() -> int:
     if have_numba:
         b = report["numba"]
         print(f"  numba  {b['step_us']:8.3f} µs/step  run {b['run_s_median'] * 1e3:8.1f} ms (p99 {b['run_s_p99'] * 1e3:.1f}, max {b['run_s_max'] * 1e3:.1f}); JIT warm-up {b['warmup_s']:.2f} s")
+        print(f"         {b['kernel_step_us']:8.3f} µs/step  run {b['kernel_run_s_median'] * 1e3:8.1f} ms for the jitted loop alone "
+              f"(profiles and reference precomputed, not timed)")
     p = report["numpy"]
     print(f"  numpy  {p['step_us']:8.3f} µs/step  run ≈ {p['run_s_estimate']:.1f} s (timed on {p['steps_timed']} steps)")
     print(f"  fmwr is {report['speedup_vs_numpy']:.0f}× faster than numpy" +
-          (f" and {report['speedup_vs_numba']:.2f}× faster than numba (target ≥ 1.3×)" if have_numba else ""))
+          (f" and {report['speedup_vs_numba']:.2f}× faster than numba ({report['speedup_vs_numba_kernel']:.2f}× "
+           f"than its jitted loop alone; target ≥ 1.3×)" if have_numba else ""))
     fc = report["first_call"]
     print(f"  fresh process: import fmwr {fc['import_s'] * 1e3:.0f} ms + first simulate {fc['first_simulate_s'] * 1e3:.0f} ms "
-          f"= {fc['import_and_first_simulate_s'] * 1e3:.0f} ms (target < 200 ms)")
+          f"= {fc['import_and_first_simulate_s'] * 1e3:.0f} ms, median {fc['import_and_first_simulate_s_median'] * 1e3:.0f} ms "
+          f"(target < 200 ms; without byte-code cache {fc['cold_cache_s'] * 1e3:.0f} ms)")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(report, fh, indent=2)

@@ -152,7 +152,7 @@ def ideal_weights(Q: np.ndarray, k_M: float, s: np.ndarray, gamma: float) -> np.
 # -- the model: parameters and the precomputed time grid -------------------------------------
 
 
-def _sines(profile: Mapping[str, Any], t: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _sines(profile: Mapping[str, Any], t: np.ndarray, derivatives: bool = True) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     if profile["kind"] != "sines":
         raise NotImplementedError("the reference implementation handles sinusoidal profiles only")
     v = np.full(t.shape, float(profile["offset"]))
@@ -160,10 +160,11 @@ def _sines(profile: Mapping[str, Any], t: np.ndarray) -> Tuple[np.ndarray, np.nd
     dd = np.zeros(t.shape)
     for a, w, p in profile["terms"]:
         arg = w * t + p
-        sn, cs = np.sin(arg), np.cos(arg)
+        sn = np.sin(arg)
         v += a * sn
-        d += a * w * cs
-        dd -= a * w * w * sn
+        if derivatives:
+            d += a * w * np.cos(arg)
+            dd -= a * w * w * sn
     return v, d, dd
 
 
@@ -171,8 +172,8 @@ def _exo(scn: Mapping[str, Any], t: np.ndarray) -> np.ndarray:
     """``(len(t), 8)``: cx, cy, ċx, ċy, c̈x, c̈y, mb, ρ0."""
     cx, cdx, cddx = _sines(scn["com_x"], t)
     cy, cdy, cddy = _sines(scn["com_y"], t)
-    mb = _sines(scn["mass"], t)[0]
-    rho0 = _sines(scn["slip"], t)[0]
+    mb = _sines(scn["mass"], t, False)[0]
+    rho0 = _sines(scn["slip"], t, False)[0]
     return np.column_stack([cx, cy, cdx, cdy, cddx, cddy, mb, rho0])
 
 

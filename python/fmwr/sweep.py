@@ -27,7 +27,6 @@ import os
 import sys
 import time
 import zlib
-from concurrent.futures import Executor
 from dataclasses import dataclass, fields
 from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
