@@ -213,7 +213,7 @@ def _apply(base: Scenario, values: Mapping[str, Any], rng_for: Callable[[str], n
             wg[tail] = v
         elif head == "gains" and tail:
             gains[tail] = v
-        elif key in _SCENARIO_FIELDS and key not in ("payload", "slip") or isinstance(v, _PROFILE_TYPES):
+        elif (key in _SCENARIO_FIELDS and key not in ("payload", "slip")) or isinstance(v, _PROFILE_TYPES):
             changes[key] = v
     if params:
         changes["params"] = base.params.replace(**params)
@@ -289,7 +289,8 @@ class SweepResult(Dict[str, np.ndarray]):
     (scenario ``run`` × controller), rows ordered by scenario, then controller.
 
     Columns:
-        run (int64): scenario index ``i``. controller (str): the controller's label.
+        run (int64): scenario index ``i``. scenario (str): its name (the base's, or the
+        explicit Scenario's). controller (str): the controller's label.
         seed (uint64): ``derive_seed(seed, i)``.
         one column per ``vary`` key with the value used (``x0_*`` for ``x0_std``).
         rmse_x … (float64): :class:`fmwr.SimulationResult` ``flat_metrics`` (NaN where failed).
@@ -454,7 +455,6 @@ class Sweep:
     Normal = Normal
     LogUniform = LogUniform
     Choice = Choice
-    SweepResult = SweepResult
     KEYS = KEYS
     derive_seed = staticmethod(derive_seed)
 
@@ -504,7 +504,7 @@ class Sweep:
             **changes: fields changed on the base scenario first (e.g. ``duration=5``).
 
         Returns:
-            :class:`SweepResult`: a dict of numpy columns (``run``, ``controller``,
+            :class:`SweepResult`: a dict of numpy columns (``run``, ``scenario``, ``controller``,
             ``seed``, the varied values, the metrics, ``ok``, ``error``, ``error_kind``),
             with ``.to_pandas()``, ``.summary()`` and ``.results``.
 
@@ -543,12 +543,12 @@ class Sweep:
         vary = dict(vary or {})
         for key in vary:
             _check_key(key, ctrls)
-        for item in scenarios or []:
-            if isinstance(item, Mapping):
-                for key in item:
+        for entry in scenarios or []:
+            if isinstance(entry, Mapping):
+                for key in entry:
                     _check_key(key, ctrls)
-            elif not isinstance(item, Scenario):
-                raise ValueError(f"scenarios entries must be fmwr.Scenario or dicts of sweep keys (got {type(item).__name__})")
+            elif not isinstance(entry, Scenario):
+                raise ValueError(f"scenarios entries must be fmwr.Scenario or dicts of sweep keys (got {type(entry).__name__})")
 
         # Build the rows (Python), then the jobs (Rust).
         n_c = len(ctrls)
@@ -570,7 +570,7 @@ class Sweep:
                 values.update(item)
             for key, v in vary.items():
                 values[key] = v.sample(rng_for(key)) if isinstance(v, Distribution) else v
-            row_base: Dict[str, Any] = {"run": i, "seed": run_seed}
+            row_base: Dict[str, Any] = {"run": i, "seed": run_seed, "scenario": (item if isinstance(item, Scenario) else base).name}
             for key in vary:
                 v = values[key]
                 row_base[key] = v if np.isscalar(v) else repr(v)
@@ -628,6 +628,7 @@ class Sweep:
 def _columns(rows: List[Dict[str, Any]], vary_keys: List[str]) -> Dict[str, np.ndarray]:
     cols: Dict[str, np.ndarray] = {
         "run": np.array([r["run"] for r in rows], dtype=np.int64),
+        "scenario": np.array([r["scenario"] for r in rows], dtype=object),
         "controller": np.array([r["controller"] for r in rows], dtype=object),
         "seed": np.array([r["seed"] for r in rows], dtype=np.uint64),
     }
