@@ -17,6 +17,8 @@ from .result import ResultSet, SimulationResult
 from .scenario import Scenario, WheelGround
 from .simulate import compare, simulate
 from .sweep import sweep
+from . import io, plot, report
+from .io import load_study, save_study
 
 __version__ = "0.1.0"
 
@@ -41,4 +43,9 @@ __all__ = [
     "sweep",
     "valid_gains",
     "_fmwr",
+    "io",
+    "load_study",
+    "plot",
+    "report",
+    "save_study",
 ]

@@ -1,0 +1,490 @@
+"""The ``fmwr`` command line.
+
+::
+
+    fmwr reproduce [--out DIR] [--seed N] [--duration S] [--controllers A,B,...]
+    fmwr run SCENARIO [--controller NAME] [--set KEY=VALUE ...] [--seed N] [--out DIR]
+    fmwr compare SCENARIO [--controllers A,B,...] [--set KEY=VALUE ...] [--out DIR]
+
+``SCENARIO`` is ``case1``, ``case2`` or a study file (``.toml``, see :mod:`fmwr.io`).
+Bad input ends with one line ``fmwr: error: ...`` and exit status 2; a run that
+diverges in ``fmwr run`` ends with status 1. Set ``FMWR_DEBUG=1`` to get the
+traceback of an unexpected error.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import shlex
+import sys
+from pathlib import Path
+from typing import Any, Dict, List, NoReturn, Optional, Sequence, Tuple
+
+#: Exit status of bad input.
+EXIT_USAGE = 2
+#: Exit status of a run that diverged (``fmwr run``).
+EXIT_DIVERGED = 1
+
+
+class CLIError(Exception):
+    """Bad input found after parsing (printed as ``fmwr: error: ...``)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but errors are one line without the usage block."""
+
+    def error(self, message: str) -> NoReturn:
+        sub = self.prog.split(" ", 1)[1] if " " in self.prog else ""
+        hint = f"fmwr {sub} --help" if sub else "fmwr --help"
+        sys.stderr.write(f"fmwr: error: {message} (see '{hint}')\n")
+        sys.exit(EXIT_USAGE)
+
+
+# ---------------------------------------------------------------------------
+# argument helpers
+
+
+def parse_value(raw: str) -> Any:
+    """A ``--set`` value: ``true``/``false``, an integer, a float (``1e-3``, ``inf``),
+    a TOML array/table/quoted string (``[1.5, 1.5, 1.4, 0, 0, 0]``), else the text."""
+    s = raw.strip()
+    if s.lower() in ("true", "false"):
+        return s.lower() == "true"
+    try:
+        return int(s)
+    except ValueError:
+        pass
+    try:
+        return float(s)
+    except ValueError:
+        pass
+    if s[:1] in ("[", "{", '"', "'"):
+        from .io import loads
+
+        try:
+            return loads(f"v = {s}")["v"]
+        except ValueError as e:
+            raise CLIError(f"bad --set value {raw!r}: {e}") from None
+    return s
+
+
+def parse_sets(items: Optional[Sequence[str]]) -> Tuple[Dict[str, Any], List[Tuple[List[str], Any]]]:
+    """``--set`` items → (gains, [(scenario key path, value)])."""
+    gains: Dict[str, Any] = {}
+    scen: List[Tuple[List[str], Any]] = []
+    for item in items or []:
+        if "=" not in item:
+            raise CLIError(f"--set expects KEY=VALUE, e.g. ks=50 or scenario.noise_std=0.5 (got {item!r})")
+        key, raw = item.split("=", 1)
+        key = key.strip()
+        if not key or any(not p for p in key.split(".")):
+            raise CLIError(f"--set: empty key in {item!r}")
+        value = parse_value(raw)
+        if key.startswith("scenario."):
+            scen.append((key.split(".")[1:], value))
+        elif "." in key:
+            raise CLIError(f"--set: {key!r}: scenario fields take the prefix 'scenario.' and gains have no dots")
+        else:
+            gains[key] = value
+    return gains, scen
+
+
+def apply_scenario_sets(scn: Any, sets: Sequence[Tuple[List[str], Any]]) -> Any:
+    """A copy of ``scn`` with ``scenario.a.b=value`` changes (validated by fmwr)."""
+    if not sets:
+        return scn
+    from .io import scenario_from_toml
+
+    d = scn.to_toml_dict()
+    for path, value in sets:
+        node = d
+        for i, k in enumerate(path):
+            if not isinstance(node, dict) or k not in node:
+                where = "scenario" + "".join("." + p for p in path[:i])
+                valid = ", ".join(sorted(node)) if isinstance(node, dict) else "none (not a table)"
+                raise CLIError(f"--set: unknown field {'.'.join(['scenario'] + path)!r}; valid in {where}: {valid}")
+            if i == len(path) - 1:
+                node[k] = value
+            else:
+                node = node[k]
+    return scenario_from_toml(d)
+
+
+def parse_seed(s: str) -> int:
+    try:
+        v = int(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid seed {s!r}: an integer in [0, 2**64)") from None
+    if not (0 <= v < 2**64):
+        raise argparse.ArgumentTypeError(f"invalid seed {s!r}: an integer in [0, 2**64)")
+    return v
+
+
+def parse_duration(s: str) -> float:
+    try:
+        v = float(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid duration {s!r}: seconds > 0") from None
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"invalid duration {s!r}: seconds > 0")
+    return v
+
+
+def parse_dpi(s: str) -> int:
+    try:
+        v = int(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid dpi {s!r}: an integer in [20, 600]") from None
+    if not 20 <= v <= 600:
+        raise argparse.ArgumentTypeError(f"invalid dpi {s!r}: an integer in [20, 600]")
+    return v
+
+
+def parse_jobs(s: str) -> int:
+    try:
+        v = int(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid jobs {s!r}: an integer >= 1") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"invalid jobs {s!r}: an integer >= 1")
+    return v
+
+
+def load_scenario(spec: str) -> Tuple[Any, Optional[Any], Optional[int]]:
+    """``case1`` / ``case2`` / a study file → (Scenario, Controller or None, seed or None)."""
+    from .io import load_study
+    from .scenario import Scenario
+
+    if spec in ("case1", "case2"):
+        return Scenario.named(spec), None, None
+    p = Path(spec)
+    if not p.exists():
+        raise CLIError(f"no such file: {spec} (SCENARIO is case1, case2 or a .toml study file)")
+    if p.is_dir():
+        raise CLIError(f"{spec} is a directory (SCENARIO is case1, case2 or a .toml study file)")
+    scn, ctrl, seed = load_study(p)
+    return scn, ctrl, seed
+
+
+def _progress_enabled(args: argparse.Namespace) -> Optional[bool]:
+    return False if getattr(args, "quiet", False) else None
+
+
+# ---------------------------------------------------------------------------
+# output helpers
+
+
+def format_metrics(res: Any) -> str:
+    """The metrics of one result, one per line, with units."""
+    from .report import fmt
+
+    m = res.metrics
+    lines = [f"{res.label} on {res.scenario.name} (seed {res.seed}, {res.scenario.duration:g} s, dt {res.scenario.dt:g} s)"]
+
+    def ch(key: str) -> str:
+        x, y, p = m[key]
+        return f"x {fmt(x)} m   y {fmt(y)} m   φ {fmt(p)} rad"
+
+    steady = "t ≥ 20 s" if res.scenario.duration > 20 else "whole run"
+    lines += [
+        f"  rmse                 {ch('rmse')}",
+        f"  rmse_steady          {ch('rmse_steady')}   ({steady})",
+        f"  max_error            {ch('max_error')}",
+        f"  max_error_steady     {ch('max_error_steady')}",
+        f"  effort               {fmt(m['effort'])} N·m·s (∫Σ|τi|dt)",
+        f"  effort_l2            {fmt(m['effort_l2'])} N·m·s (∫‖τ‖₂dt)",
+        f"  peak_torque          {fmt(m['peak_torque'])} N·m",
+    ]
+    for k, unit in (("weight_settle_time", "s"), ("critic_error", ""), ("actor_error", ""),
+                    ("critic_below_5pct", "s"), ("critic_below_1pct", "s"), ("actor_below_5pct", "s"),
+                    ("actor_below_1pct", "s"), ("guard_rejections", "")):
+        if k in m:
+            v = m[k]
+            if isinstance(v, float) and math.isnan(v):
+                continue
+            lines.append(f"  {k:<20} {fmt(v)}{' ' + unit if unit else ''}")
+    return "\n".join(lines)
+
+
+def _write_figures(jobs: Sequence[Tuple[str, Any]], out: Path, dpi: int, bar: Any) -> List[Path]:
+    from .report import _save
+
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, make in jobs:
+        bar.set_note(name)
+        p = out / name
+        _save(make(), p, dpi)
+        paths.append(p)
+        bar.update(note=name)
+    return paths
+
+
+def _single_figures(res: Any) -> List[Tuple[str, Any]]:
+    from . import plot
+
+    jobs: List[Tuple[str, Any]] = [
+        ("summary.png", lambda: plot.summary(res)),
+        ("trajectory.png", lambda: plot.trajectory(res)),
+        ("errors.png", lambda: plot.errors(res)),
+        ("torques.png", lambda: plot.torques(res)),
+        ("com.png", lambda: plot.com(res)),
+        ("wheels.png", lambda: plot.wheels(res)),
+    ]
+    if res.has_weights:
+        jobs += [("weights.png", lambda: plot.weights(res)), ("bellman.png", lambda: plot.bellman(res))]
+    if (res.chi != 0.0).any():
+        jobs.append(("disturbance.png", lambda: plot.disturbance(res)))
+    return jobs
+
+
+# ---------------------------------------------------------------------------
+# commands
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from . import report
+
+    controllers = report.parse_controllers(args.controllers) if args.controllers else list(report.DEFAULT_CONTROLLERS)
+    cases = [c.strip() for c in args.cases.split(",") if c.strip()]
+    for c in cases:
+        if c not in report.CASES:
+            raise CLIError(f"--cases: unknown case {c!r}; valid: {', '.join(report.CASES)}")
+    cmd = "fmwr reproduce --out " + shlex.quote(str(args.out)) + f" --seed {args.seed}"
+    if args.duration is not None:
+        cmd += f" --duration {args.duration:g}"
+    if args.controllers:
+        cmd += " --controllers " + shlex.quote(args.controllers)
+    if args.cases != ",".join(report.CASES):
+        cmd += " --cases " + args.cases
+    path = report.reproduce(args.out, seed=args.seed, duration=args.duration, controllers=controllers, cases=cases,
+                            dpi=args.dpi, progress=_progress_enabled(args), command=cmd, workers=args.jobs)
+    out = path.parent
+    n = len(list(out.glob("*.png")))
+    print(f"wrote {path} with {n} figures, metrics.json and metrics.csv in {out}")
+    return 0
+
+
+def _build_run(args: argparse.Namespace) -> Tuple[Any, Any, int]:
+    from .controllers import Controller
+
+    scn, study_ctrl, study_seed = load_scenario(args.scenario)
+    gains, scen_sets = parse_sets(args.set)
+    scn = apply_scenario_sets(scn, scen_sets)
+    if args.duration is not None:
+        scn = scn.replace(duration=args.duration)
+    if args.controller is not None:
+        from .report import parse_controller
+
+        base = parse_controller(args.controller)
+        if study_ctrl is not None and study_ctrl.name == base.name and base.gains.get("learning") is None:
+            base = study_ctrl
+        elif study_ctrl is not None:
+            print(f"fmwr: note: --controller {args.controller} replaces the study's {study_ctrl.label}; "
+                  "its gains are not used", file=sys.stderr)
+        ctrl = base.with_gains(**gains) if gains else base
+    elif study_ctrl is not None:
+        ctrl = study_ctrl.with_gains(**gains) if gains else study_ctrl
+    else:
+        ctrl = Controller("rise_ac", **gains)
+    seed = args.seed if args.seed is not None else (study_seed if study_seed is not None else 0)
+    return scn, ctrl, seed
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from . import _fmwr
+    from .io import save_study
+    from .progress import Progress
+    from .report import Outcome, _extras, write_metrics
+    from .simulate import simulate
+
+    scn, ctrl, seed = _build_run(args)
+    try:
+        res = simulate(scn, ctrl, seed)
+    except _fmwr.SimulationDiverged as e:
+        print(f"fmwr: {ctrl.label} on {scn.name} diverged: {e}", file=sys.stderr)
+        if args.out:
+            out = Path(args.out)
+            out.mkdir(parents=True, exist_ok=True)
+            write_metrics(out, [Outcome(scn, ctrl, seed, error=str(e))], {"command": "run"})
+            save_study(out / "study.toml", scn, ctrl, seed)
+        return EXIT_DIVERGED
+    print(format_metrics(res))
+    if args.out:
+        out = Path(args.out)
+        jobs = _single_figures(res)
+        with Progress(len(jobs), "fmwr run: figures", enabled=_progress_enabled(args)) as bar:
+            paths = _write_figures(jobs, out, args.dpi, bar)
+        write_metrics(out, [Outcome(scn, ctrl, seed, result=res, extras=_extras(res))], {"command": "run"})
+        save_study(out / "study.toml", scn, ctrl, seed)
+        print(f"wrote {len(paths)} figures, metrics.json, metrics.csv and study.toml to {out}")
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from . import plot
+    from .progress import Progress
+    from .report import Outcome, parse_controllers, run_case, text_table, write_metrics
+    from .result import ResultSet
+
+    scn, study_ctrl, study_seed = load_scenario(args.scenario)
+    gains, scen_sets = parse_sets(args.set)
+    scn = apply_scenario_sets(scn, scen_sets)
+    if args.duration is not None:
+        scn = scn.replace(duration=args.duration)
+    if args.controllers:
+        ctrls = parse_controllers(args.controllers)
+    elif study_ctrl is not None:
+        ctrls = parse_controllers([study_ctrl] + ([] if study_ctrl.name == "robust_rl" else ["robust_rl"]))
+    else:
+        ctrls = parse_controllers("rise_ac,robust_rl")
+    if gains:
+        ctrls = [c.with_gains(**gains) for c in ctrls]
+    seed = args.seed if args.seed is not None else (study_seed if study_seed is not None else 0)
+    outcomes: List[Outcome] = []
+    n_fig = 9 if args.out else 0
+    with Progress(len(ctrls) + n_fig, "fmwr compare", enabled=_progress_enabled(args)) as bar:
+        outcomes = run_case(scn, ctrls, seed, on_done=lambda oc: bar.update(note=oc.label))
+        ok = ResultSet([oc.result for oc in outcomes if oc.result is not None])
+        div = {oc.label: (oc.diverged_at if oc.diverged_at is not None else float("nan")) for oc in outcomes if not oc.ok}
+        if args.out and len(ok):
+            out = Path(args.out)
+            learners = ResultSet([r for r in ok if r.has_weights])
+            rise = ResultSet([r for r in ok if (r.chi != 0.0).any()][:3])
+            jobs: List[Tuple[str, Any]] = [
+                ("trajectory.png", lambda: plot.trajectory(ok)),
+                ("errors.png", lambda: plot.errors(ok)),
+                ("torques.png", lambda: plot.torques(ok)),
+                ("rmse.png", lambda: plot.rmse_bars(ok, diverged=div)),
+                ("effort.png", lambda: plot.effort_bars(ok, diverged=div)),
+                ("wheels.png", lambda: plot.wheels(ok)),
+                ("summary.png", lambda: plot.summary(ok)),
+            ]
+            if len(learners):
+                jobs.append(("weights.png", lambda: plot.weights(learners)))
+            if len(rise):
+                jobs.append(("disturbance.png", lambda: plot.disturbance(rise)))
+            bar.total = len(ctrls) + len(jobs)
+            _write_figures(jobs, out, args.dpi, bar)
+        if args.out:
+            write_metrics(Path(args.out), outcomes, {"command": "compare", "scenario": scn.name, "seed": seed})
+    print(f"{scn.name}, seed {seed}, {scn.duration:g} s:")
+    print(text_table(outcomes))
+    if args.out:
+        print(f"wrote figures, metrics.json and metrics.csv to {args.out}")
+    return 0
+
+
+# ---------------------------------------------------------------------------
+# parser
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+    from .controllers import NAMES
+
+    names = ", ".join(NAMES)
+    p = _Parser(
+        prog="fmwr",
+        description="Simulate a four-wheeled Mecanum robot with a moving centre of mass under the paper's "
+                    "RISE-based actor-critic controller and its baselines, and reproduce the paper's Section 4.",
+        epilog="Controllers: " + names + "; add ' (extrapolated)' (or ':extrapolated') to an actor-critic "
+               "controller for the learning mode, e.g. 'rise_ac (extrapolated)'. Units are SI.",
+    )
+    p.add_argument("--version", action="version", version=f"fmwr {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    def common(sp: argparse.ArgumentParser, out_default: Optional[str], out_help: str) -> None:
+        sp.add_argument("--seed", type=parse_seed, default=None if out_default is None else 0,
+                        help="noise seed, an integer in [0, 2**64) (default: the study's, else 0)")
+        sp.add_argument("--duration", type=parse_duration, default=None, metavar="S",
+                        help="run length in seconds (default: the scenario's, 50 s for the cases)")
+        sp.add_argument("--out", default=out_default, metavar="DIR", help=out_help)
+        sp.add_argument("--dpi", type=parse_dpi, default=150, help="resolution of the PNG figures (default 150)")
+        sp.add_argument("-q", "--quiet", action="store_true", help="no progress bar (it only shows on a terminal anyway)")
+
+    r = sub.add_parser(
+        "reproduce", help="run Case 1 and Case 2 for every controller; write figures, metrics and report.md",
+        description="Run Case 1 and Case 2 of the paper for every controller and write every figure (PNG), "
+                    "metrics.json, metrics.csv and report.md, which states which of the paper's claims hold.",
+    )
+    common(r, "fmwr_reproduce", "output directory (default: fmwr_reproduce)")
+    r.add_argument("--controllers", default=None, metavar="A,B,...",
+                   help="comma-separated controllers (default: all of " + names + ", and 'rise_ac (extrapolated)')")
+    r.add_argument("--cases", default="case1,case2", metavar="C,...", help="cases to run (default: case1,case2)")
+    r.add_argument("--jobs", "-j", type=parse_jobs, default=None, metavar="N",
+                   help="processes drawing the figures (default: one per CPU, at most 4; 1 off Linux)")
+    r.set_defaults(func=cmd_reproduce)
+
+    set_help = ("change a gain (KEY=VALUE, e.g. ks=50) or a scenario field with the prefix 'scenario.' "
+                "(e.g. scenario.noise_std=0.5, scenario.params.mb=14, scenario.com_x=0.1); repeatable. "
+                "VALUE: number, true/false, a TOML array like [1.5,1.5,1.4,0,0,0], or text")
+    scen_help = "case1, case2, or a .toml study file (as written by fmwr.io.save_study or 'fmwr run --out')"
+
+    u = sub.add_parser(
+        "run", help="one run; print its metrics (and write figures with --out)",
+        description="Simulate one controller on one scenario and print the metrics. With --out, also write "
+                    "the figures, metrics.json, metrics.csv and study.toml (which reruns exactly this run).",
+    )
+    u.add_argument("scenario", metavar="SCENARIO", help=scen_help)
+    u.add_argument("--controller", "-c", default=None, metavar="NAME",
+                   help="controller (default: the study's, else rise_ac): " + names + " or 'NAME (extrapolated)'")
+    u.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=set_help)
+    common(u, None, "write figures, metrics and study.toml to this directory")
+    u.set_defaults(func=cmd_run)
+
+    c = sub.add_parser(
+        "compare", help="several controllers on one scenario: a table and overlay figures",
+        description="Run several controllers on one scenario with the same seed, print a metrics table and, "
+                    "with --out, write overlay figures, metrics.json and metrics.csv. A run that diverges is "
+                    "a row 'diverged at t = ... s'.",
+    )
+    c.add_argument("scenario", metavar="SCENARIO", help=scen_help)
+    c.add_argument("--controllers", default=None, metavar="A,B,...",
+                   help="comma-separated controllers (default: rise_ac,robust_rl)")
+    c.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help=set_help + "; gains apply to every controller")
+    common(c, None, "write overlay figures and metrics to this directory")
+    c.set_defaults(func=cmd_compare)
+    return p
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Entry point of the ``fmwr`` script; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        from .io import TOMLDecodeError
+
+        try:
+            return int(args.func(args))
+        except (CLIError, ValueError, FileNotFoundError, IsADirectoryError, PermissionError, TOMLDecodeError) as e:
+            msg = str(e).strip().replace("\n", " ") or type(e).__name__
+            sys.stderr.write(f"fmwr: error: {msg}\n")
+            return EXIT_USAGE
+        except BrokenPipeError:
+            raise
+        except OSError as e:
+            sys.stderr.write(f"fmwr: error: {e}\n")
+            return EXIT_USAGE
+    except KeyboardInterrupt:
+        sys.stderr.write("\nfmwr: interrupted\n")
+        return 130
+    except BrokenPipeError:  # e.g. `fmwr run case1 | head`: stop quietly
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        except OSError:
+            pass
+        return 0
+    except Exception as e:  # an unexpected error: one line unless asked
+        if os.environ.get("FMWR_DEBUG"):
+            raise
+        sys.stderr.write(f"fmwr: error: internal error: {type(e).__name__}: {e} (set FMWR_DEBUG=1 for the traceback)\n")
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
