@@ -18,6 +18,24 @@ pub type Wheels = Vector4<f64>;
 /// Input matrix `B(φ)` (3×4).
 pub type InputMatrix = SMatrix<f64, 3, 4>;
 
+/// `(sin φ, cos φ)`, computed once per evaluation and shared by every term.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rot {
+    /// sin φ
+    pub s: f64,
+    /// cos φ
+    pub c: f64,
+}
+
+impl Rot {
+    /// Of the heading φ.
+    #[inline]
+    pub fn of(phi: f64) -> Self {
+        let (s, c) = sincos(phi);
+        Self { s, c }
+    }
+}
+
 /// Signs of the wheel positions: wheel i sits at `(sx[i]·a, sy[i]·b)`.
 pub const WHEEL_SX: [f64; 4] = [1.0, -1.0, -1.0, 1.0];
 /// See [`WHEEL_SX`].
@@ -47,7 +65,13 @@ pub fn input_matrix(phi: f64, r: f64, L: f64) -> InputMatrix {
 /// `B τ` without forming `B`.
 #[inline]
 pub fn generalised_force(phi: f64, r: f64, L: f64, tau: &Wheels) -> Vec3 {
-    let (s, c) = sincos(phi);
+    generalised_force_rot(Rot::of(phi), r, L, tau)
+}
+
+/// [`generalised_force`] with `(sin φ, cos φ)` given.
+#[inline]
+pub fn generalised_force_rot(rot: Rot, r: f64, L: f64, tau: &Wheels) -> Vec3 {
+    let Rot { s, c } = rot;
     let (cms, cps) = (c - s, c + s);
     let (t1, t2, t3, t4) = (tau[0], tau[1], tau[2], tau[3]);
     Vec3::new(
@@ -60,7 +84,13 @@ pub fn generalised_force(phi: f64, r: f64, L: f64, tau: &Wheels) -> Vec3 {
 /// Wheel speeds `θ̇ = Bᵀ q̇` (rad/s): the power `τᵀθ̇` equals `(Bτ)ᵀ q̇`.
 #[inline]
 pub fn wheel_speeds(phi: f64, r: f64, L: f64, qd: &Vec3) -> Wheels {
-    let (s, c) = sincos(phi);
+    wheel_speeds_rot(Rot::of(phi), r, L, qd)
+}
+
+/// [`wheel_speeds`] with `(sin φ, cos φ)` given.
+#[inline]
+pub fn wheel_speeds_rot(rot: Rot, r: f64, L: f64, qd: &Vec3) -> Wheels {
+    let Rot { s, c } = rot;
     let (cms, cps) = (c - s, c + s);
     let (vx, vy, w) = (qd[0], qd[1], qd[2]);
     Wheels::new(
@@ -96,7 +126,13 @@ pub struct MassMatrix {
 impl MassMatrix {
     /// `M(φ, c, mb)`: `m13 = −mb (cx sφ + cy cφ)`, `m23 = mb (cx cφ − cy sφ)`.
     pub fn new(p: &RobotParams, phi: f64, c: &Vec2, mb: f64) -> Self {
-        let (s, co) = sincos(phi);
+        Self::at(p, Rot::of(phi), c, mb)
+    }
+
+    /// [`MassMatrix::new`] with `(sin φ, cos φ)` given.
+    #[inline]
+    pub fn at(p: &RobotParams, rot: Rot, c: &Vec2, mb: f64) -> Self {
+        let Rot { s, c: co } = rot;
         Self {
             m11: p.m11(mb),
             m13: -mb * (c[0] * s + c[1] * co),
@@ -150,8 +186,8 @@ impl MassMatrix {
 /// `C(q, q̇, Rc) q̇` of eq. (5): the Christoffel form of `M`,
 /// `[∂m13/∂φ φ̇², ∂m23/∂φ φ̇², 0]`.
 #[inline]
-pub fn coriolis(phi: f64, phid: f64, c: &Vec2, mb: f64) -> Vec3 {
-    let (s, co) = sincos(phi);
+pub fn coriolis(rot: Rot, phid: f64, c: &Vec2, mb: f64) -> Vec3 {
+    let Rot { s, c: co } = rot;
     let w2 = phid * phid;
     Vec3::new(
         -mb * (c[0] * co - c[1] * s) * w2,
@@ -163,8 +199,8 @@ pub fn coriolis(phi: f64, phid: f64, c: &Vec2, mb: f64) -> Vec3 {
 /// Terms of a moving COM that eq. (4) omits (spec item 5):
 /// xy rows `mb [R c̈ + 2 φ̇ S R ċ]`, yaw row `mb [2 φ̇ cᵀċ + cx c̈y − cy c̈x]`.
 #[inline]
-pub fn com_motion(phi: f64, phid: f64, c: &Vec2, cd: &Vec2, cdd: &Vec2, mb: f64) -> Vec3 {
-    let (s, co) = sincos(phi);
+pub fn com_motion(rot: Rot, phid: f64, c: &Vec2, cd: &Vec2, cdd: &Vec2, mb: f64) -> Vec3 {
+    let Rot { s, c: co } = rot;
     // R c̈
     let rx = co * cdd[0] - s * cdd[1];
     let ry = s * cdd[0] + co * cdd[1];

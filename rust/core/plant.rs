@@ -2,7 +2,8 @@
 //! with the wheel torques held over each step.
 
 use crate::dynamics::{
-    com_motion, coriolis, generalised_force, wheel_speeds, MassMatrix, State, Vec2, Vec3, Wheels,
+    com_motion, coriolis, generalised_force, generalised_force_rot, wheel_speeds_rot, MassMatrix,
+    Rot, State, Vec2, Vec3, Wheels,
 };
 use crate::error::Error;
 use crate::params::RobotParams;
@@ -119,6 +120,18 @@ impl Plant {
     /// Wheel loads, slip and the torques that reach the ground.
     #[inline]
     pub fn wheels(&self, x: &State, tau: &Wheels, tau_ext: &Wheels, exo: &Exo) -> WheelDiagnostics {
+        self.wheels_rot(x, Rot::of(x[2]), tau, tau_ext, exo)
+    }
+
+    #[inline]
+    fn wheels_rot(
+        &self,
+        x: &State,
+        rot: Rot,
+        tau: &Wheels,
+        tau_ext: &Wheels,
+        exo: &Exo,
+    ) -> WheelDiagnostics {
         let p = &self.cfg.params;
         let wg = &self.cfg.wheel_ground;
         let loads = normal_loads(p, &exo.c, exo.mb);
@@ -130,7 +143,7 @@ impl Plant {
         let mut tau_eff = tau.component_mul(&(Wheels::repeat(1.0) - slip)) + tau_ext;
         if wg.mu_roll != 0.0 || wg.b_visc != 0.0 {
             let qd = Vec3::new(x[3], x[4], x[5]);
-            let theta_dot = wheel_speeds(x[2], p.r, p.L(), &qd);
+            let theta_dot = wheel_speeds_rot(rot, p.r, p.L(), &qd);
             tau_eff += friction_torques(wg, p, &loads, &theta_dot);
         }
         WheelDiagnostics {
@@ -144,14 +157,16 @@ impl Plant {
     #[inline]
     pub fn accel(&self, x: &State, tau: &Wheels, tau_ext: &Wheels, exo: &Exo) -> Vec3 {
         let p = &self.cfg.params;
-        let (phi, phid) = (x[2], x[5]);
-        let tau_eff = self.wheels(x, tau, tau_ext, exo).tau_eff;
+        let phid = x[5];
+        // One sincos per evaluation, shared by B, C, M and the wheel speeds.
+        let rot = Rot::of(x[2]);
+        let tau_eff = self.wheels_rot(x, rot, tau, tau_ext, exo).tau_eff;
         let mut f =
-            generalised_force(phi, p.r, p.L(), &tau_eff) - coriolis(phi, phid, &exo.c, exo.mb);
+            generalised_force_rot(rot, p.r, p.L(), &tau_eff) - coriolis(rot, phid, &exo.c, exo.mb);
         if self.cfg.com_dynamics {
-            f -= com_motion(phi, phid, &exo.c, &exo.cd, &exo.cdd, exo.mb);
+            f -= com_motion(rot, phid, &exo.c, &exo.cd, &exo.cdd, exo.mb);
         }
-        MassMatrix::new(p, phi, &exo.c, exo.mb).solve(&f)
+        MassMatrix::at(p, rot, &exo.c, exo.mb).solve(&f)
     }
 
     /// `ẋ = [q̇; q̈]`.

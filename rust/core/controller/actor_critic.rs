@@ -299,9 +299,11 @@ impl ActorCritic {
         &self.W_star
     }
 
-    /// Current critic gain Γ (paper mode).
-    pub fn Gamma(&self) -> &Mat21 {
-        &self.Gamma
+    /// Current critic gain Γ (paper mode), as a full symmetric matrix.
+    pub fn Gamma(&self) -> Mat21 {
+        let mut G = self.Gamma;
+        G.fill_upper_triangle_with_lower_triangle();
+        G
     }
 
     /// Back to the initial weights and gains.
@@ -383,28 +385,29 @@ impl ActorCritic {
         let gs = self.gains;
         let kappa = self.dt * gs.eta_c;
         let omega = &here.omega;
-        let Gw = self.Gamma * omega;
+        // Γ is symmetric: only its lower triangle is kept up to date and read.
+        let mut Gw = Weights::zeros();
+        Gw.sygemv(1.0, &self.Gamma, omega, 0.0);
         let s = omega.dot(&Gw);
         let rho = 1.0 + gs.nu * s;
         if kappa > 0.0 {
-            let new_Gamma = match gs.critic_step {
+            // Γ⁺ = α ΓωωᵀΓ + σ Γ in one in-place pass; its trace is known beforehand,
+            // so freezing needs no trial copy.
+            let (alpha, sigma) = match gs.critic_step {
                 CriticStep::SemiImplicit => {
                     self.Wc -= Gw * (kappa * delta / (rho + kappa * s));
                     let f = 1.0 - kappa * gs.beta;
-                    let mut G = self.Gamma;
-                    G.ger(-kappa / (f * rho + kappa * s), &Gw, &Gw, 1.0);
-                    G / f
+                    (-kappa / ((f * rho + kappa * s) * f), 1.0 / f)
                 }
                 CriticStep::ExplicitEuler => {
                     self.Wc -= Gw * (kappa * delta / rho);
-                    let mut G = self.Gamma * (1.0 + kappa * gs.beta);
-                    G.ger(-kappa / rho, &Gw, &Gw, 1.0);
-                    G
+                    (-kappa / rho, 1.0 + kappa * gs.beta)
                 }
             };
+            let new_trace = alpha * Gw.norm_squared() + sigma * self.Gamma.trace();
             // Freeze Γ rather than let forgetting blow it up without excitation.
-            if new_Gamma.trace() <= gs.Gamma_max * NW as f64 {
-                self.Gamma = new_Gamma;
+            if new_trace <= gs.Gamma_max * NW as f64 {
+                self.Gamma.syger(alpha, &Gw, &Gw, sigma);
             }
         }
         // Actor (47), semi-implicit in its linear part so any ηa1 + ηa2 is stable.
