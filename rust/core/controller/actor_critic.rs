@@ -510,7 +510,10 @@ impl ActorCritic {
         let Phi = Mat6::identity() + A * h - (Mat6::identity() * h + A * (0.5 * h * h)) * DP;
         let bound = libm::exp(-margin * h);
         match nalgebra::linalg::Schur::try_new(Phi, 1e-14, 500) {
-            Some(schur) => schur.complex_eigenvalues().iter().all(|l| l.norm() < bound),
+            Some(schur) => schur
+                .complex_eigenvalues()
+                .iter()
+                .all(|l| l.re * l.re + l.im * l.im < bound * bound),
             None => false,
         }
     }
