@@ -138,3 +138,46 @@ fn semi_implicit_gamma_step_is_the_exact_inverse_of_the_information_step() {
         .unwrap();
     assert!((step - info).abs().max() < 1e-9 * info.abs().max());
 }
+
+#[test]
+fn grid_signal_matches_direct_evaluation() {
+    use fmwr_core::profile::{GridSignal, Signal, Sine};
+    let terms = [
+        Sine {
+            amp: 0.05,
+            omega: 0.8,
+            phase: 0.0,
+        },
+        Sine {
+            amp: 0.025,
+            omega: 1.5,
+            phase: 1.5707963267948966,
+        },
+        Sine {
+            amp: 0.03,
+            omega: 2.5,
+            phase: 0.3,
+        },
+    ];
+    let sig = Signal::sines("com_x", 0.01, &terms).unwrap();
+    let h = 5e-4;
+    let mut grid = GridSignal::new(sig, h);
+    let mut worst: f64 = 0.0;
+    for j in 0..200_000u64 {
+        let a = grid.next_value();
+        let b = sig.eval(j as f64 * h);
+        worst = worst
+            .max((a.v - b.v).abs())
+            .max((a.d - b.d).abs())
+            .max((a.dd - b.dd).abs());
+    }
+    assert!(worst < 1e-12, "{worst}");
+    // samples are evaluated directly
+    let t = [0.0, 1.0, 2.0];
+    let v = [0.0, 0.1, 0.0];
+    let s = Signal::samples("com_y", &t, &v).unwrap();
+    let mut g = GridSignal::new(s, 0.25);
+    for j in 0..12 {
+        assert_eq!(g.next_value(), s.eval(j as f64 * 0.25));
+    }
+}

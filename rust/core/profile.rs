@@ -220,3 +220,73 @@ fn catmull_rom(t: &[f64], v: &[f64], time: f64) -> Value3 {
         dd: dd / (h * h),
     }
 }
+
+/// Re-anchor a [`GridSignal`]'s phasors to a direct evaluation this often.
+pub const ANCHOR_EVERY: u64 = 1024;
+
+/// A signal evaluated on the uniform grid `t_j = j h`, j = 0, 1, 2, …, in order.
+///
+/// Sinusoidal terms are advanced by rotating their phasor `(sin θ, cos θ)` by the
+/// fixed angle `ω h` (four multiplications instead of a `sincos`), and re-anchored to
+/// a direct evaluation every [`ANCHOR_EVERY`] points, so the rounding drift stays
+/// below ~1e-13. The simulation loop evaluates the profiles at `t`, `t + Δt/2`,
+/// `t + Δt` of every step, i.e. on this grid with `h = Δt/2`.
+#[derive(Debug, Clone, Copy)]
+pub struct GridSignal<'a> {
+    signal: Signal<'a>,
+    h: f64,
+    j: u64,
+    phasor: [(f64, f64); MAX_TERMS],
+    rotation: [(f64, f64); MAX_TERMS],
+}
+
+impl<'a> GridSignal<'a> {
+    /// Start at `t = 0` with spacing `h`.
+    pub fn new(signal: Signal<'a>, h: f64) -> Self {
+        let mut rotation = [(0.0, 1.0); MAX_TERMS];
+        if let Signal::Sines { terms, n, .. } = &signal {
+            for (r, s) in rotation.iter_mut().zip(&terms[..*n]) {
+                *r = sincos(s.omega * h);
+            }
+        }
+        Self {
+            signal,
+            h,
+            j: 0,
+            phasor: [(0.0, 1.0); MAX_TERMS],
+            rotation,
+        }
+    }
+
+    /// The value at the current grid point, then step to the next.
+    #[inline]
+    pub fn next_value(&mut self) -> Value3 {
+        let j = self.j;
+        self.j += 1;
+        let Signal::Sines { offset, terms, n } = &self.signal else {
+            return self.signal.eval(j as f64 * self.h);
+        };
+        let time = j as f64 * self.h;
+        let anchor = j % ANCHOR_EVERY == 0;
+        let mut out = Value3 {
+            v: *offset,
+            d: 0.0,
+            dd: 0.0,
+        };
+        for k in 0..*n {
+            let s = &terms[k];
+            let (sn, cs) = if anchor {
+                sincos(s.omega * time + s.phase)
+            } else {
+                let (ps, pc) = self.phasor[k];
+                let (rs, rc) = self.rotation[k];
+                (ps * rc + pc * rs, pc * rc - ps * rs)
+            };
+            self.phasor[k] = (sn, cs);
+            out.v += s.amp * sn;
+            out.d += s.amp * s.omega * cs;
+            out.dd -= s.amp * s.omega * s.omega * sn;
+        }
+        out
+    }
+}

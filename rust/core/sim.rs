@@ -11,7 +11,7 @@ use crate::dynamics::{State, Vec2, Wheels};
 use crate::error::{non_negative, positive, Error};
 use crate::metrics::{Metrics, MetricsAccumulator};
 use crate::plant::{Exo, Plant, PlantConfig};
-use crate::profile::Signal;
+use crate::profile::{GridSignal, Signal};
 use crate::reference::Reference;
 use crate::rng::{derive_seed, Rng};
 
@@ -124,6 +124,40 @@ impl<'a> Scenario<'a> {
     }
 }
 
+/// The scenario's profiles on the half-step grid `j Δt/2` (see [`GridSignal`]).
+struct ExoGrid<'a> {
+    com: [GridSignal<'a>; 2],
+    mass: GridSignal<'a>,
+    slip: GridSignal<'a>,
+}
+
+impl<'a> ExoGrid<'a> {
+    fn new(scn: &Scenario<'a>) -> Self {
+        let h = 0.5 * scn.dt;
+        Self {
+            com: [
+                GridSignal::new(scn.com[0], h),
+                GridSignal::new(scn.com[1], h),
+            ],
+            mass: GridSignal::new(scn.mass, h),
+            slip: GridSignal::new(scn.slip, h),
+        }
+    }
+
+    #[inline]
+    fn next_exo(&mut self) -> Exo {
+        let cx = self.com[0].next_value();
+        let cy = self.com[1].next_value();
+        Exo {
+            c: Vec2::new(cx.v, cy.v),
+            cd: Vec2::new(cx.d, cy.d),
+            cdd: Vec2::new(cx.dd, cy.dd),
+            mb: self.mass.next_value().v,
+            rho0: self.slip.next_value().v,
+        }
+    }
+}
+
 /// Everything a run records at each sample, row-major `(N + 1) × width`.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Recording {
@@ -225,7 +259,8 @@ pub fn run<C: Controller>(
     };
     let mut acc = MetricsAccumulator::new(n, dt, W_star, has_w);
     let mut x = scn.x0;
-    let mut exo0 = scn.exo(0.0);
+    let mut grid = ExoGrid::new(scn);
+    let mut exo0 = grid.next_exo();
     let mut last = StepInfo::default();
     for k in 0..=n {
         let t = k as f64 * dt;
@@ -283,8 +318,8 @@ pub fn run<C: Controller>(
             last = info;
             break;
         }
-        let exo_half = scn.exo(t + 0.5 * dt);
-        let exo1 = scn.exo(t + dt);
+        let exo_half = grid.next_exo();
+        let exo1 = grid.next_exo();
         x = plant.step(&x, &info.tau, &tau_ext, [&exo0, &exo_half, &exo1], dt);
         if !all_finite_bounded(x.as_slice()) {
             return Err(Error::Diverged {
