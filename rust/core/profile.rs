@@ -273,16 +273,18 @@ impl<'a> GridSignal<'a> {
             d: 0.0,
             dd: 0.0,
         };
-        for k in 0..*n {
-            let s = &terms[k];
+        for ((s, phasor), &(rs, rc)) in terms[..*n]
+            .iter()
+            .zip(self.phasor.iter_mut())
+            .zip(&self.rotation)
+        {
             let (sn, cs) = if anchor {
                 sincos(s.omega * time + s.phase)
             } else {
-                let (ps, pc) = self.phasor[k];
-                let (rs, rc) = self.rotation[k];
+                let (ps, pc) = *phasor;
                 (ps * rc + pc * rs, pc * rc - ps * rs)
             };
-            self.phasor[k] = (sn, cs);
+            *phasor = (sn, cs);
             out.v += s.amp * sn;
             out.d += s.amp * s.omega * cs;
             out.dd -= s.amp * s.omega * s.omega * sn;
