@@ -151,7 +151,7 @@ fn grid_signal_matches_direct_evaluation() {
         Sine {
             amp: 0.025,
             omega: 1.5,
-            phase: 1.5707963267948966,
+            phase: std::f64::consts::FRAC_PI_2,
         },
         Sine {
             amp: 0.03,
