@@ -299,11 +299,9 @@ impl ActorCritic {
         &self.W_star
     }
 
-    /// Current critic gain Γ (paper mode), as a full symmetric matrix.
-    pub fn Gamma(&self) -> Mat21 {
-        let mut G = self.Gamma;
-        G.fill_upper_triangle_with_lower_triangle();
-        G
+    /// Current critic gain Γ (paper mode).
+    pub fn Gamma(&self) -> &Mat21 {
+        &self.Gamma
     }
 
     /// Back to the initial weights and gains.
@@ -385,9 +383,8 @@ impl ActorCritic {
         let gs = self.gains;
         let kappa = self.dt * gs.eta_c;
         let omega = &here.omega;
-        // Γ is symmetric: only its lower triangle is kept up to date and read.
-        let mut Gw = Weights::zeros();
-        Gw.sygemv(1.0, &self.Gamma, omega, 0.0);
+        // Γ stays exactly symmetric: its updates are outer products of one vector.
+        let Gw = self.Gamma * omega;
         let s = omega.dot(&Gw);
         let rho = 1.0 + gs.nu * s;
         if kappa > 0.0 {
@@ -407,7 +404,7 @@ impl ActorCritic {
             let new_trace = alpha * Gw.norm_squared() + sigma * self.Gamma.trace();
             // Freeze Γ rather than let forgetting blow it up without excitation.
             if new_trace <= gs.Gamma_max * NW as f64 {
-                self.Gamma.syger(alpha, &Gw, &Gw, sigma);
+                self.Gamma.ger(alpha, &Gw, &Gw, sigma);
             }
         }
         // Actor (47), semi-implicit in its linear part so any ηa1 + ηa2 is stable.
