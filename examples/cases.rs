@@ -1,70 +1,12 @@
 //! Case 1 and Case 2 of the paper for every controller, metrics to stdout.
 //! `cargo run --release --example cases`
 use fmwr_core::controller::{ControllerSpec, Kind};
-use fmwr_core::profile::{Signal, Sine};
-use fmwr_core::reference::Reference;
-use fmwr_core::sim::{run, Scenario};
-use fmwr_core::wheel_ground::WheelGround;
-use fmwr_core::{PlantConfig, RobotParams, State, Wheels};
-use std::f64::consts::FRAC_PI_2;
-
-fn s(amp: f64, omega: f64, cos: bool) -> Sine {
-    Sine {
-        amp,
-        omega,
-        phase: if cos { FRAC_PI_2 } else { 0.0 },
-    }
-}
+use fmwr_core::sim::{presets, run};
+use fmwr_core::RobotParams;
 
 fn main() {
     let p = RobotParams::default();
-    let plant = PlantConfig {
-        params: p,
-        wheel_ground: WheelGround::default_cases(),
-        com_dynamics: true,
-    };
-    let slip = Signal::sines("slip", 0.1, &[s(0.05, 0.5, false)]).unwrap();
-    let case1 = Scenario {
-        plant,
-        reference: Reference::default(),
-        x0: State::new(1.5, 1.5, 1.4, 0.0, 0.0, 0.0),
-        com: [Signal::constant(0.15), Signal::constant(0.15)],
-        mass: Signal::constant(12.0),
-        slip,
-        noise_std: 0.0,
-        tau_ext: Wheels::zeros(),
-        duration: 50.0,
-        dt: 1e-3,
-        seed: 0,
-    };
-    let cx = Signal::sines(
-        "com_x",
-        0.0,
-        &[
-            s(0.05, 0.8, false),
-            s(0.025, 1.5, true),
-            s(0.03, 2.5, false),
-        ],
-    )
-    .unwrap();
-    let cy = Signal::sines(
-        "com_y",
-        0.0,
-        &[
-            s(0.03, 0.3, false),
-            s(0.06, 1.2, true),
-            s(0.05, 2.8, false),
-            s(0.02, 3.5, true),
-        ],
-    )
-    .unwrap();
-    let case2 = Scenario {
-        com: [cx, cy],
-        mass: Signal::sines("mass", 12.0, &[s(3.0, 0.5, false)]).unwrap(),
-        noise_std: 1.5,
-        ..case1
-    };
-    for (name, scn) in [("case1", case1), ("case2", case2)] {
+    for (name, scn) in [("case1", presets::case1()), ("case2", presets::case2())] {
         for kind in Kind::ALL {
             let spec = ControllerSpec::new(kind);
             let mut c = spec.build(scn.reference, &p, scn.dt).unwrap();

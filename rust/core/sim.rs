@@ -336,3 +336,100 @@ pub fn run<C: Controller>(
         W_star,
     })
 }
+
+/// The paper's Section 4.2 cases with fmwr's defaults, for Rust users, benches and
+/// examples (the Python `Scenario.case1()`/`case2()` build the same scenarios).
+pub mod presets {
+    use super::Scenario;
+    use crate::dynamics::{State, Wheels};
+    use crate::plant::PlantConfig;
+    use crate::profile::{Signal, Sine, MAX_TERMS};
+    use crate::reference::Reference;
+    use crate::wheel_ground::WheelGround;
+    use crate::RobotParams;
+    use core::f64::consts::FRAC_PI_2;
+
+    const fn sin(amp: f64, omega: f64) -> Sine {
+        Sine {
+            amp,
+            omega,
+            phase: 0.0,
+        }
+    }
+    const fn cos(amp: f64, omega: f64) -> Sine {
+        Sine {
+            amp,
+            omega,
+            phase: FRAC_PI_2,
+        }
+    }
+    const fn sines(offset: f64, first: &[Sine]) -> Signal<'static> {
+        let mut terms = [Sine {
+            amp: 0.0,
+            omega: 0.0,
+            phase: 0.0,
+        }; MAX_TERMS];
+        let mut i = 0;
+        while i < first.len() {
+            terms[i] = first[i];
+            i += 1;
+        }
+        Signal::Sines {
+            offset,
+            terms,
+            n: first.len(),
+        }
+    }
+
+    /// Initial state of eq. (54).
+    pub const X0: [f64; 6] = [1.5, 1.5, 1.4, 0.0, 0.0, 0.0];
+    /// Slip level ρ0(t) = 0.1 + 0.05 sin(0.5 t) (the paper gives none).
+    pub const SLIP: Signal<'static> = sines(0.1, &[sin(0.05, 0.5)]);
+    /// COM x(t) of eq. (44) (m).
+    pub const COM_X_CASE2: Signal<'static> =
+        sines(0.0, &[sin(0.05, 0.8), cos(0.025, 1.5), sin(0.03, 2.5)]);
+    /// COM y(t) of eq. (44) (m).
+    pub const COM_Y_CASE2: Signal<'static> = sines(
+        0.0,
+        &[
+            sin(0.03, 0.3),
+            cos(0.06, 1.2),
+            sin(0.05, 2.8),
+            cos(0.02, 3.5),
+        ],
+    );
+    /// Body mass of Case 2, 12 + 3 sin(0.5 t) kg (eq. 56; frequency not given).
+    pub const MASS_CASE2: Signal<'static> = sines(12.0, &[sin(3.0, 0.5)]);
+
+    /// Case 1: COM fixed at (0.15, 0.15) m, slip, no disturbance torque; 50 s at 1 kHz.
+    pub fn case1() -> Scenario<'static> {
+        let params = RobotParams::default();
+        Scenario {
+            plant: PlantConfig {
+                params,
+                wheel_ground: WheelGround::default_cases(),
+                com_dynamics: true,
+            },
+            reference: Reference::default(),
+            x0: State::from_row_slice(&X0),
+            com: [Signal::constant(0.15), Signal::constant(0.15)],
+            mass: Signal::constant(params.mb),
+            slip: SLIP,
+            noise_std: 0.0,
+            tau_ext: Wheels::zeros(),
+            duration: 50.0,
+            dt: 1e-3,
+            seed: 0,
+        }
+    }
+
+    /// Case 2: COM of eq. (44), Δm = 3 kg, Gaussian torque noise (std 1.5 N·m), slip.
+    pub fn case2() -> Scenario<'static> {
+        Scenario {
+            com: [COM_X_CASE2, COM_Y_CASE2],
+            mass: MASS_CASE2,
+            noise_std: 1.5,
+            ..case1()
+        }
+    }
+}

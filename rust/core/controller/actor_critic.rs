@@ -349,13 +349,7 @@ impl ActorCritic {
     /// `û` in wheel torques and `B û`, for `Wa` at error `e` and heading `φ`.
     #[inline]
     pub fn policy(&self, e: &State, phi: f64) -> (Wheels, Vec3) {
-        let n = &self.nominal;
-        let gv = Self::grad_v(e, &self.Wa);
-        // û = −½ R⁻¹ Bᵀ M0⁻¹ gv  and  B û = −½ R⁻¹ (B Bᵀ) M0⁻¹ gv
-        let f = -0.5 / n.R * gv.component_div(&n.m);
-        let u = crate::dynamics::wheel_speeds(phi, n.r, n.L, &f);
-        let k = 4.0 / (n.r * n.r);
-        (u, Vec3::new(k * f[0], k * f[1], k * n.L * n.L * f[2]))
+        self.nominal.policy(e, phi, &self.Wa)
     }
 
     /// One step: policy at the current weights, then the critic and actor updates.

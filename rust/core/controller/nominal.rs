@@ -2,7 +2,8 @@
 //! `M0 = diag(m11, m11, m33)` and `C0 = 0`; the RL input is the 4 wheel
 //! torques with `R = r_u I4` (spec item 11).
 
-use crate::dynamics::{MassMatrix, Vec3};
+use crate::basis::{grad_psi_t_times, Weights};
+use crate::dynamics::{wheel_speeds, MassMatrix, State, Vec3, Wheels};
 use crate::error::{positive, Error};
 use crate::params::RobotParams;
 
@@ -36,6 +37,20 @@ impl Nominal {
             k * L * L / (m[2] * m[2]),
         );
         Ok(Self { m, r: p.r, L, R, s })
+    }
+
+    /// The policy (43) of weights `W` at error `e` and heading `φ`: wheel torques
+    /// `û = −½ R⁻¹ Gᵀ ∇ψ(e)ᵀ W = −(1/(2R)) Bᵀ M0⁻¹ g_v` (`g_v`: velocity rows of
+    /// `∇ψᵀW`) and the generalised force `B û = −(2/(R r²)) diag(1, 1, L²) M0⁻¹ g_v`.
+    #[inline]
+    pub fn policy(&self, e: &State, phi: f64, W: &Weights) -> (Wheels, Vec3) {
+        let g = grad_psi_t_times(e, W);
+        let f = Vec3::new(g[3], g[4], g[5]).component_div(&self.m) * (-0.5 / self.R);
+        let k = 4.0 / (self.r * self.r);
+        (
+            wheel_speeds(phi, self.r, self.L, &f),
+            Vec3::new(k * f[0], k * f[1], k * self.L * self.L * f[2]),
+        )
     }
 
     /// `M0 v`.

@@ -5,8 +5,8 @@
 //! → policy (43) → Bellman error (46) and updates → `τ = B⁺(τr + χ) + û` (44).
 
 use super::{saturate, ActorCritic, Controller, Nominal, Rise, StepInfo};
-use crate::basis::{grad_psi_t_times, Weights};
-use crate::dynamics::{allocate, wheel_speeds, State, Vec3};
+use crate::basis::Weights;
+use crate::dynamics::{allocate, State, Vec3};
 use crate::error::{positive, Error};
 use crate::reference::Reference;
 
@@ -87,15 +87,8 @@ impl Controller for Tracker {
         let (u, F_rl, bellman, guard_rejected) = match &mut self.policy {
             Policy::None => (Default::default(), Vec3::zeros(), 0.0, false),
             Policy::Fixed(_, Wa) => {
-                let g = grad_psi_t_times(&e, Wa);
-                let f = Vec3::new(g[3], g[4], g[5]).component_div(&n.m) * (-0.5 / n.R);
-                let k = 4.0 / (n.r * n.r);
-                (
-                    wheel_speeds(phi, n.r, n.L, &f),
-                    Vec3::new(k * f[0], k * f[1], k * n.L * n.L * f[2]),
-                    0.0,
-                    false,
-                )
+                let (u, F) = n.policy(&e, phi, Wa);
+                (u, F, 0.0, false)
             }
             Policy::Learning(ac) => {
                 let o = ac.step(&e, phi);
