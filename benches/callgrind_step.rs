@@ -12,7 +12,13 @@
 //! valgrind --tool=callgrind --callgrind-out-file=cg.2M <exe> rise_ac 20000
 //! ```
 //! Under `cargo bench` (args `--bench`) it runs 1000 steps of each mode as a smoke test.
-//! Results: docs/performance.md §Instruction counts.
+//! Results (instructions per step, (Ir(20000) − Ir(10000)) / 10000, valgrind 3.19;
+//! docs/performance.md §Instruction counts has the breakdown):
+//!
+//! | commit | rise_ac | learn21 | rise_only | loop |
+//! |---|---|---|---|---|
+//! | 2f55ca0 | 7 571 | 91 135 | 590 | 17 976 |
+//! | 9157e58 | 5 535 | 90 897 | 590 | 11 365 |
 use fmwr_core::controller::{Controller, ControllerSpec, Extrapolation, InitialWeights, Kind};
 use fmwr_core::profile::{Signal, Sine};
 use fmwr_core::reference::Reference;

@@ -19,6 +19,14 @@
 //! | | | loop step rise_ac (latency table) | 1.52 µs (p50) | 1.70 µs |
 //! | | | case2_run/rise_ac | 80.5 ms | |
 //! | | | case2_run/rise_only | 43.7 ms | |
+//! | 0.1.0 (9157e58) | same machine, rustc 1.95 (lower of two quiet full runs; latency: median of 6 fast-state processes) | plant/deriv | 104 ns | |
+//! | | | plant/rk4_step | 539 ns | |
+//! | | | controller_step/rise_ac | 320 ns | 0.45 µs (p50 0.360 µs) |
+//! | | | controller_step/rise_only | 53 ns | 0.087 µs |
+//! | | | learning_step_n21/rise_ac | 7.1 µs | 11.6 µs |
+//! | | | loop step rise_ac (latency table; profiles via Scenario::exo, not GridSignal) | 1.056 µs (p50) | 1.46 µs |
+//! | | | case2_run/rise_ac | 48.6 ms | |
+//! | | | case2_run/rise_only | 29.4 ms | |
 use criterion::{criterion_group, BenchmarkId, Criterion};
 use fmwr_core::controller::{
     AnyController, Controller, ControllerSpec, Extrapolation, InitialWeights, Kind,
