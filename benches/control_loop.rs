@@ -32,67 +32,16 @@ use fmwr_core::controller::{
     AnyController, Controller, ControllerSpec, Extrapolation, InitialWeights, Kind,
 };
 use fmwr_core::metrics::MetricsAccumulator;
-use fmwr_core::profile::{Signal, Sine};
-use fmwr_core::reference::Reference;
 use fmwr_core::rng::{derive_seed, Rng};
-use fmwr_core::sim::{run, Scenario};
-use fmwr_core::wheel_ground::WheelGround;
-use fmwr_core::{Exo, Plant, PlantConfig, RobotParams, State, Wheels};
-use std::f64::consts::FRAC_PI_2;
+use fmwr_core::sim::{presets, run, Scenario};
+use fmwr_core::{Exo, Plant, State, Wheels};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
-
-fn s(amp: f64, omega: f64, cos: bool) -> Sine {
-    Sine {
-        amp,
-        omega,
-        phase: if cos { FRAC_PI_2 } else { 0.0 },
-    }
-}
 
 /// Case 2 of the paper (examples/cases.rs): COM of eq. (44), mass 12 + 3 sin(0.5 t),
 /// noise std 1.5 N·m, slip 0.1 + 0.05 sin(0.5 t), the cases' wheel–ground model.
 fn case2() -> Scenario<'static> {
-    let plant = PlantConfig {
-        params: RobotParams::default(),
-        wheel_ground: WheelGround::default_cases(),
-        com_dynamics: true,
-    };
-    Scenario {
-        plant,
-        reference: Reference::default(),
-        x0: State::new(1.5, 1.5, 1.4, 0.0, 0.0, 0.0),
-        com: [
-            Signal::sines(
-                "com_x",
-                0.0,
-                &[
-                    s(0.05, 0.8, false),
-                    s(0.025, 1.5, true),
-                    s(0.03, 2.5, false),
-                ],
-            )
-            .unwrap(),
-            Signal::sines(
-                "com_y",
-                0.0,
-                &[
-                    s(0.03, 0.3, false),
-                    s(0.06, 1.2, true),
-                    s(0.05, 2.8, false),
-                    s(0.02, 3.5, true),
-                ],
-            )
-            .unwrap(),
-        ],
-        mass: Signal::sines("mass", 12.0, &[s(3.0, 0.5, false)]).unwrap(),
-        slip: Signal::sines("slip", 0.1, &[s(0.05, 0.5, false)]).unwrap(),
-        noise_std: 1.5,
-        tau_ext: Wheels::zeros(),
-        duration: 50.0,
-        dt: 1e-3,
-        seed: 0,
-    }
+    presets::case2()
 }
 
 fn spec(kind: Kind) -> ControllerSpec {
