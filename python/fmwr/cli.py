@@ -121,6 +121,16 @@ def parse_seed(s: str) -> int:
     return v
 
 
+def parse_runs(s: str) -> int:
+    try:
+        v = int(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid number of runs {s!r}: an integer >= 0") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"invalid number of runs {s!r}: an integer >= 0")
+    return v
+
+
 def parse_duration(s: str) -> float:
     try:
         v = float(s)
@@ -258,8 +268,11 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         cmd += " --controllers " + shlex.quote(args.controllers)
     if args.cases != ",".join(report.CASES):
         cmd += " --cases " + args.cases
+    if args.sweep != 50:
+        cmd += f" --sweep {args.sweep}"
     path = report.reproduce(args.out, seed=args.seed, duration=args.duration, controllers=controllers, cases=cases,
-                            dpi=args.dpi, progress=_progress_enabled(args), command=cmd, workers=args.jobs)
+                            dpi=args.dpi, progress=_progress_enabled(args), command=cmd, workers=args.jobs,
+                            sweep_runs=args.sweep)
     out = path.parent
     n = len(list(out.glob("*.png")))
     print(f"wrote {path} with {n} figures, metrics.json and metrics.csv in {out}")
@@ -416,6 +429,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--cases", default="case1,case2", metavar="C,...", help="cases to run (default: case1,case2)")
     r.add_argument("--jobs", "-j", type=parse_jobs, default=None, metavar="N",
                    help="processes drawing the figures (default: one per CPU, at most 4; 1 off Linux)")
+    r.add_argument("--sweep", type=parse_runs, default=50, metavar="N",
+                   help="scenarios of the robustness sweep around Case 2 (noise, COM amplitude, payload and slip "
+                        "drawn; every controller on each; written to robustness.csv); 0 for none (default 50)")
     r.set_defaults(func=cmd_reproduce)
 
     set_help = ("change a gain (KEY=VALUE, e.g. ks=50) or a scenario field with the prefix 'scenario.' "

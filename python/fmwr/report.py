@@ -31,6 +31,8 @@ from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, Seque
 
 import numpy as np
 
+import numpy as np
+
 from . import _fmwr
 from .controllers import NAMES, Controller, as_controller
 from .result import ResultSet, SimulationResult
@@ -847,8 +849,9 @@ def render_report(
     *,
     seed: int,
     command: str = "",
+    robustness: Optional[Sequence[str]] = None,
 ) -> str:
-    """The text of report.md."""
+    """The text of report.md (``robustness``: lines of the sweep section, if any)."""
     from . import __version__
 
     first = next(iter(by_case.values()))
@@ -907,6 +910,9 @@ def render_report(
         for s in lm:
             L.append("- " + s)
         L.append("")
+    if robustness:
+        L.extend(robustness)
+        L.append("")
     # tables
     L.append("## Metrics")
     L.append("")
@@ -936,6 +942,71 @@ def render_report(
     return "\n".join(L)
 
 
+#: Controllers of the robustness sweep in ``fmwr reproduce``.
+ROBUST_CONTROLLERS: Tuple[str, ...] = ("rise_ac", "robust_rl", "rise_only", "rise_lqr", "rise_ac (extrapolated)")
+
+
+def robustness(
+    n: int,
+    seed: int = 0,
+    duration: Optional[float] = None,
+    out_dir: Optional[Union[str, Path]] = None,
+    progress: Optional[bool] = None,
+) -> List[str]:
+    """Case 2 perturbed ``n`` times (noise std, COM amplitude, payload, slip drawn per
+    scenario, the same draws for every controller): how often the paper's claims hold
+    run by run. Writes ``robustness.csv`` into ``out_dir``; returns the report lines."""
+    from .sweep import Uniform, sweep
+
+    vary = {"noise_std": Uniform(0.5, 2.5), "com_scale": Uniform(0.5, 1.3), "payload": Uniform(0.0, 4.0),
+            "slip": Uniform(0.05, 0.15)}
+    base = as_scenario("case2")
+    if duration is not None:
+        base = base.replace(duration=float(duration))
+    ctrls = parse_controllers(list(ROBUST_CONTROLLERS))
+    table = sweep(base, ctrls, n=n, seed=seed, vary=vary, progress=progress)
+    col = {k: np.asarray(v) for k, v in table.items()}
+    if out_dir is not None:
+        with open(Path(out_dir) / "robustness.csv", "w", newline="", encoding="utf-8") as f:
+            w = csv.writer(f)
+            w.writerow(list(col))
+            for i in range(len(col["run"])):
+                w.writerow([_jsonable(col[k][i].item() if hasattr(col[k][i], "item") else col[k][i]) for k in col])
+    labels = col["controller"]
+    pos = np.hypot(col["rmse_steady_x"], col["rmse_steady_y"])
+    L = ["## Robustness: Case 2 perturbed", "",
+         f"{n} scenarios around Case 2 (sweep seed {seed}): noise std ~ U(0.5, 2.5) N·m, COM path × U(0.5, 1.3), "
+         "payload amplitude ~ U(0, 4) kg, mean slip ~ U(0.05, 0.15); each scenario runs every controller with the "
+         "same noise. Steady position RMSE = √(RMSE_x² + RMSE_y²) over t ≥ 20 s (the whole run if shorter); "
+         "`robustness.csv` has every row.", "",
+         "| controller | runs ok | steady pos. RMSE median (m) | 90 % (m) | effort H median (N·m·s) | 90 % (N·m·s) |",
+         "|---|---:|---:|---:|---:|---:|"]
+    per: Dict[str, Tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    for lab in ROBUST_CONTROLLERS:
+        m = labels == lab
+        ok = col["ok"][m].astype(bool)
+        p, h = pos[m], col["effort"][m]
+        per[lab] = (ok, p, h)
+        if ok.any():
+            L.append(f"| {lab} | {ok.sum()}/{m.sum()} | {fmt(np.median(p[ok]))} | {fmt(np.quantile(p[ok], 0.9))} | "
+                     f"{fmt(np.median(h[ok]))} | {fmt(np.quantile(h[ok], 0.9))} |")
+        else:
+            L.append(f"| {lab} | 0/{m.sum()} | — | — | — | — |")
+    failed = [(lab, int((~ok).sum())) for lab, (ok, _, _) in per.items() if (~ok).any()]
+    if failed:
+        L += ["", "Diverged: " + "; ".join(f"{lab} in {k} of {n} scenarios" for lab, k in failed)
+              + (" (with Table 1 gains the D1 term of (47) makes the paper-mode loop sensitive; see docs/algorithm.md)"
+                 if any(lab in ("rise_ac", "robust_rl") for lab, _ in failed) else "") + "."]
+    a, b = per["rise_ac"], per["robust_rl"]
+    both = a[0] & b[0]
+    if both.any():
+        closer = float(np.mean(a[1][both] < b[1][both]))
+        cheaper = float(np.mean(a[2][both] < b[2][both]))
+        L += ["", f"Run by run (the {both.sum()} scenarios where both ran): RISE-AC tracks more closely than "
+              f"Robust-based RL in **{closer:.0%}** of them (claim 1) and uses less effort in **{cheaper:.0%}** (claim 2)."]
+    return L
+
+
 def reproduce(
     out_dir: Union[str, Path] = "fmwr_reproduce",
     *,
@@ -947,6 +1018,7 @@ def reproduce(
     progress: Optional[bool] = None,
     command: str = "",
     workers: Optional[int] = None,
+    sweep_runs: int = 50,
 ) -> Path:
     """Run every case for every controller, write the figures (PNG), ``metrics.json``,
     ``metrics.csv`` and ``report.md`` into ``out_dir``; returns the report's path.
@@ -957,6 +1029,7 @@ def reproduce(
         controllers: names / Controllers (default :data:`DEFAULT_CONTROLLERS`).
         progress: draw a bar on stderr (None: only on a terminal).
         workers: processes drawing the figures (default :func:`default_workers`).
+        sweep_runs: scenarios of the robustness sweep around Case 2 (0: none).
 
     Raises:
         ValueError: an unknown controller or an invalid duration/seed.
@@ -998,7 +1071,8 @@ def reproduce(
         "cases": [s.name for s in scns],
     }
     write_metrics(out, [oc for ocs in by_case.values() for oc in ocs], meta)
-    text = render_report(by_case, figs, seed=seed, command=command)
+    rob = robustness(sweep_runs, seed=seed, duration=duration, out_dir=out, progress=progress) if sweep_runs > 0 else None
+    text = render_report(by_case, figs, seed=seed, command=command, robustness=rob)
     p = out / "report.md"
     p.write_text(text, encoding="utf-8")
     return p
