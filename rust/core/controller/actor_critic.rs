@@ -401,7 +401,14 @@ impl ActorCritic {
                 self.Gamma.ger(alpha, &Gw, &Gw, sigma);
             }
         }
-        // Actor (47), semi-implicit in its linear part so any ηa1 + ηa2 is stable.
+        self.Wa = self.actor_step(e, omega, rho);
+    }
+
+    /// Actor (47) toward the current critic, semi-implicit in its linear part so any
+    /// `ηa1 + ηa2` is stable: `(Ŵa + Δt (ηa1 Ŵc + (ηa/4) D1 Ŵa ωᵀŴc/ρ)) / (1 + Δt (ηa1 + ηa2))`.
+    #[inline]
+    fn actor_step(&self, e: &State, omega: &Weights, rho: f64) -> Weights {
+        let gs = &self.gains;
         let h = self.dt;
         let mut drive = self.Wc * gs.eta_a1;
         if gs.cross_term && gs.eta_a > 0.0 {
@@ -410,12 +417,11 @@ impl ActorCritic {
             let D1_Wa = grad_psi_times(e, &Gs);
             drive += D1_Wa * (0.25 * gs.eta_a * omega.dot(&self.Wc) / rho);
         }
-        self.Wa = (self.Wa + drive * h) / (1.0 + h * (gs.eta_a1 + gs.eta_a2));
+        (self.Wa + drive * h) / (1.0 + h * (gs.eta_a1 + gs.eta_a2))
     }
 
     /// Learning mode: least-squares critic with extrapolation, actor toward the critic, guard.
     fn update_extrapolated(&mut self, e: &State, here: &Bellman, x: &Extrapolation) -> bool {
-        let gs = self.gains;
         let h = self.dt;
         let mut Phi = Mat21::zeros();
         let mut b = Weights::zeros();
@@ -446,15 +452,9 @@ impl ActorCritic {
             self.Wc -= chol.solve(&rhs);
         }
         self.Lambda = self.Lambda * (1.0 - h * x.forgetting) + Phi * h;
-        // Actor follows the critic.
-        let mut drive = self.Wc * gs.eta_a1;
-        if gs.cross_term && gs.eta_a > 0.0 {
-            let gv = Self::grad_v(e, &self.Wa);
-            let Gs = self.G_u(&gv) * -2.0;
-            let rho = 1.0 + gs.nu * here.omega.norm_squared();
-            drive += grad_psi_times(e, &Gs) * (0.25 * gs.eta_a * here.omega.dot(&self.Wc) / rho);
-        }
-        let candidate = (self.Wa + drive * h) / (1.0 + h * (gs.eta_a1 + gs.eta_a2));
+        // Actor follows the critic (no Γ here: the D1 term, if on, is normalised by ‖ω‖²).
+        let rho = 1.0 + self.gains.nu * here.omega.norm_squared();
+        let candidate = self.actor_step(e, &here.omega, rho);
         if !x.guard || self.admissible(&candidate) {
             self.Wa = candidate;
             return false;
