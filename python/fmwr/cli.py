@@ -19,7 +19,7 @@ import os
 import shlex
 import sys
 from pathlib import Path
-from typing import Any, Dict, List, NoReturn, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, NoReturn, Optional, Sequence, Tuple
 
 #: Exit status of bad input.
 EXIT_USAGE = 2
@@ -111,54 +111,27 @@ def apply_scenario_sets(scn: Any, sets: Sequence[Tuple[List[str], Any]]) -> Any:
     return scenario_from_toml(d)
 
 
-def parse_seed(s: str) -> int:
-    try:
-        v = int(s)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid seed {s!r}: an integer in [0, 2**64)") from None
-    if not (0 <= v < 2**64):
-        raise argparse.ArgumentTypeError(f"invalid seed {s!r}: an integer in [0, 2**64)")
-    return v
+def _number_parser(what: str, cast: Callable[[str], Any], ok: Callable[[Any], bool], valid: str) -> Callable[[str], Any]:
+    """An argparse type: ``cast`` the text, then check ``ok``; the error says ``valid``."""
+
+    def parse(s: str) -> Any:
+        try:
+            v = cast(s)
+        except ValueError:
+            v = None
+        if v is None or not ok(v):
+            raise argparse.ArgumentTypeError(f"invalid {what} {s!r}: {valid}")
+        return v
+
+    parse.__name__ = "parse_" + what.replace(" ", "_")
+    return parse
 
 
-def parse_runs(s: str) -> int:
-    try:
-        v = int(s)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid number of runs {s!r}: an integer >= 0") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"invalid number of runs {s!r}: an integer >= 0")
-    return v
-
-
-def parse_duration(s: str) -> float:
-    try:
-        v = float(s)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid duration {s!r}: seconds > 0") from None
-    if not (math.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f"invalid duration {s!r}: seconds > 0")
-    return v
-
-
-def parse_dpi(s: str) -> int:
-    try:
-        v = int(s)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid dpi {s!r}: an integer in [20, 600]") from None
-    if not 20 <= v <= 600:
-        raise argparse.ArgumentTypeError(f"invalid dpi {s!r}: an integer in [20, 600]")
-    return v
-
-
-def parse_jobs(s: str) -> int:
-    try:
-        v = int(s)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid jobs {s!r}: an integer >= 1") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"invalid jobs {s!r}: an integer >= 1")
-    return v
+parse_seed = _number_parser("seed", int, lambda v: 0 <= v < 2**64, "an integer in [0, 2**64)")
+parse_runs = _number_parser("number of runs", int, lambda v: v >= 0, "an integer >= 0")
+parse_duration = _number_parser("duration", float, lambda v: math.isfinite(v) and v > 0, "seconds > 0")
+parse_dpi = _number_parser("dpi", int, lambda v: 20 <= v <= 600, "an integer in [20, 600]")
+parse_jobs = _number_parser("jobs", int, lambda v: v >= 1, "an integer >= 1")
 
 
 def load_scenario(spec: str) -> Tuple[Any, Optional[Any], Optional[int]]:
