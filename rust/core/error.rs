@@ -61,7 +61,12 @@ impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
             Error::InvalidParameter { name, value, expected } => {
-                write!(f, "{name} must be {expected} (got {value})")
+                let a = if value < 0.0 { -value } else { value };
+                if a != 0.0 && !(1e-4..1e6).contains(&a) {
+                    write!(f, "{name} must be {expected} (got {value:e})")
+                } else {
+                    write!(f, "{name} must be {expected} (got {value})")
+                }
             }
             Error::ComOutsideFootprint { t, cx, cy, a, b } => write!(
                 f,

@@ -67,6 +67,7 @@ pub struct MetricsAccumulator {
     effort: f64,
     effort_l2: f64,
     peak: f64,
+    peak_before_last: f64,
     W_star: Option<Weights>,
     last_above: [f64; 4],
     final_err: [f64; 2],
@@ -93,6 +94,7 @@ impl MetricsAccumulator {
             effort: 0.0,
             effort_l2: 0.0,
             peak: 0.0,
+            peak_before_last: 0.0,
             W_star,
             last_above: [0.0; 4],
             final_err: [f64::NAN; 2],
@@ -127,6 +129,7 @@ impl MetricsAccumulator {
         }
         // The last sample's torque is not held over a step.
         let tau = &info.tau;
+        self.peak_before_last = self.peak;
         self.peak = self.peak.max(tau.amax());
         self.effort += tau.abs().sum() * self.dt;
         self.effort_l2 += tau.norm() * self.dt;
@@ -196,7 +199,11 @@ impl MetricsAccumulator {
             max_error_steady: self.max_steady,
             effort,
             effort_l2,
-            peak_torque: self.peak,
+            peak_torque: if last.is_some() {
+                self.peak_before_last
+            } else {
+                self.peak
+            },
             weight_settle_time: settle,
             critic_error: self.final_err[0],
             actor_error: self.final_err[1],

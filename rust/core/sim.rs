@@ -232,6 +232,9 @@ pub struct RunOutput {
 
 const BIG: f64 = 1e6;
 
+/// Most steps a recorded run may have (about 4 GB of time series).
+pub const MAX_RECORDED_STEPS: usize = 5_000_000;
+
 #[inline]
 fn all_finite_bounded(v: &[f64]) -> bool {
     v.iter().all(|x| x.is_finite() && x.abs() < BIG)
@@ -249,6 +252,14 @@ pub fn run<C: Controller>(
     let plant = Plant::new(scn.plant)?;
     ctrl.reset();
     let n = scn.steps();
+    if record && n > MAX_RECORDED_STEPS {
+        // ~100 f64 a sample: refuse rather than let a huge allocation abort the process.
+        return Err(Error::InvalidParameter {
+            name: "duration",
+            value: scn.duration,
+            expected: "at most 5e6 steps (duration/dt) when the time series are recorded; run longer ones with record=False",
+        });
+    }
     let dt = scn.dt;
     let mut rng = Rng::new(derive_seed(scn.seed, 1));
     let has_w = ctrl.weights().is_some();
@@ -319,6 +330,8 @@ pub fn run<C: Controller>(
             break;
         }
         let exo_half = grid.next_exo();
+        // A sampled profile's cubic can overshoot between samples: check the midpoint too.
+        plant.check_exo(t + 0.5 * dt, &exo_half)?;
         let exo1 = grid.next_exo();
         x = plant.step(&x, &info.tau, &tau_ext, [&exo0, &exo_half, &exo1], dt);
         if !all_finite_bounded(x.as_slice()) {

@@ -138,6 +138,11 @@ def test_rise_estimate_tracks_the_true_lumped_disturbance_in_case1():
         (dict(learning="extrapolated", box_pos=0.0), "box_pos"),
         (dict(torque_limit=-2.0), "torque_limit"),
         (dict(bogus=1.0), "bogus"),
+        (dict(critic_step=1), "critic_step"),
+        (dict(gamma=1e300), "gamma"),
+        (dict(beta=2e4), "beta"),  # dt·eta_c·beta ≥ 1 would flip the sign of Γ's step
+        (dict(learning="extrapolated", forgetting=2000.0), "forgetting"),  # ≥ 1/dt
+        (dict(learning="extrapolated", n_points=True), "n_points"),
     ],
 )
 def test_invalid_gains_raise_value_error_naming_the_field(gains, field):
@@ -171,6 +176,20 @@ def test_unknown_controller_names_the_valid_ones():
 def test_invalid_scenarios_raise_value_error_naming_the_field(changes, field):
     with pytest.raises(ValueError, match=field):
         fmwr.simulate(fmwr.Scenario.case1().replace(**changes), "rise_only")
+
+
+def test_recorded_runs_are_bounded_but_metrics_only_runs_are_not():
+    # a recorded 1e5 s run would need ~80 GB: refused with a clear message, not an abort
+    with pytest.raises(ValueError, match="duration.*record=False"):
+        fmwr.simulate(fmwr.Scenario.case1(duration=1e5), "rise_only")
+    # just above the recording cap: fine without recording (metrics are accumulated online)
+    m = fmwr.simulate(fmwr.Scenario.case1(duration=5.001e3), "rise_only", record=False).metrics
+    assert np.isfinite(m["effort"]) and np.all(np.array(m["rmse_steady"]) < 1e-3)
+
+
+def test_peak_torque_excludes_the_unapplied_final_sample():
+    res = fmwr.simulate(fmwr.Scenario.case1(duration=1.0), "rise_only")
+    assert res.metrics["peak_torque"] == np.abs(res.tau[:-1]).max()
 
 
 def test_unknown_scenario_name():

@@ -265,10 +265,27 @@ impl ActorCritic {
             x.validate()?;
         }
         positive("dt", dt)?;
+        // The discrete steps scale Λ (or Γ⁻¹) by 1 − Δt·rate: it must stay positive.
+        if dt * gains.eta_c * gains.beta >= 1.0 {
+            return Err(Error::InvalidParameter {
+                name: "beta",
+                value: gains.beta,
+                expected: "such that dt·eta_c·beta < 1",
+            });
+        }
+        if let Some(x) = &extrapolation {
+            if dt * x.forgetting >= 1.0 {
+                return Err(Error::InvalidParameter {
+                    name: "forgetting",
+                    value: x.forgetting,
+                    expected: "< 1/dt (1/s)",
+                });
+            }
+        }
+        let W_star = Self::checked_ideal(&gains, &nominal)?;
         for w in Wc0.iter().chain(Wa0.iter()) {
             crate::error::finite("initial weights", *w)?;
         }
-        let W_star = Self::ideal(&gains, &nominal);
         let seed = extrapolation.map(|x| x.seed).unwrap_or(0);
         let prior = extrapolation.map(|x| x.prior).unwrap_or(1.0);
         Ok(Self {
@@ -292,6 +309,20 @@ impl ActorCritic {
     pub fn ideal(gains: &AcGains, nominal: &Nominal) -> Weights {
         let s = [nominal.s[0], nominal.s[1], nominal.s[2]];
         ideal_weights(&gains.Q, gains.k_M, &s, gains.gamma)
+    }
+
+    /// [`ActorCritic::ideal`], refusing gains that make it non-finite.
+    pub fn checked_ideal(gains: &AcGains, nominal: &Nominal) -> Result<Weights, Error> {
+        let W = Self::ideal(gains, nominal);
+        if W.iter().all(|w| w.is_finite()) {
+            Ok(W)
+        } else {
+            Err(Error::InvalidParameter {
+                name: "gamma",
+                value: gains.gamma,
+                expected: "such that the ideal weights W* are finite (check Q, R and k_M too)",
+            })
+        }
     }
 
     /// The ideal weights `W*`.

@@ -153,7 +153,7 @@ impl ControllerSpec {
             None
         };
         self.ac.validate()?;
-        let W_star = ActorCritic::ideal(&self.ac, &nominal);
+        let W_star = ActorCritic::checked_ideal(&self.ac, &nominal)?;
         let policy = match self.kind {
             Kind::RiseOnly => Policy::None,
             Kind::RiseLqr | Kind::Lqr => Policy::Fixed(W_star, W_star),
@@ -188,7 +188,7 @@ impl ControllerSpec {
             return Ok(None);
         }
         let nominal = Nominal::new(params, self.ac.R)?;
-        Ok(Some(ActorCritic::ideal(&self.ac, &nominal)))
+        Ok(Some(ActorCritic::checked_ideal(&self.ac, &nominal)?))
     }
 }
 

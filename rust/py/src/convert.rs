@@ -119,7 +119,9 @@ pub fn signal_of(v: &Bound<'_, PyAny>, name: &'static str) -> PyResult<OwnedSign
     let d = v
         .cast::<PyDict>()
         .map_err(|_| value_error(format!("{name} must be a profile")))?;
-    let kind: String = item(d, "kind", name)?.extract()?;
+    let kind: String = item(d, "kind", name)?
+        .extract()
+        .map_err(|_| value_error(format!("{name}.kind must be 'sines' or 'samples'")))?;
     match kind.as_str() {
         "sines" => {
             let offset = f64_of(d, "offset", name)?;
@@ -164,7 +166,9 @@ pub fn signal_of(v: &Bound<'_, PyAny>, name: &'static str) -> PyResult<OwnedSign
 
 pub fn reference_of(d: &Dict<'_>) -> PyResult<Reference> {
     let ctx = "reference";
-    let kind: String = item(d, "kind", ctx)?.extract()?;
+    let kind: String = item(d, "kind", ctx)?
+        .extract()
+        .map_err(|_| value_error("reference.kind must be 'circle' or 'figure_eight'"))?;
     let center = vec_of(&item(d, "center", ctx)?, "reference.center", 2, false)?;
     let h = item(d, "heading", ctx)?;
     let heading =
@@ -342,7 +346,9 @@ fn f(v: &Bound<'_, PyAny>, key: &str) -> PyResult<f64> {
 
 /// Controller dict `{name, **gains}` → spec; `seed` seeds the extrapolation points.
 pub fn controller_of(d: &Dict<'_>, seed: u64) -> PyResult<ControllerSpec> {
-    let name: String = item(d, "name", "controller")?.extract()?;
+    let name: String = item(d, "name", "controller")?
+        .extract()
+        .map_err(|_| value_error("controller must be a controller name (a string)"))?;
     let kind = Kind::from_name(&name).ok_or_else(|| {
         let names: Vec<&str> = Kind::ALL.iter().map(|k| k.name()).collect();
         value_error(format!(
@@ -352,7 +358,9 @@ pub fn controller_of(d: &Dict<'_>, seed: u64) -> PyResult<ControllerSpec> {
     })?;
     let valid = valid_keys(kind);
     for (k, _) in d.iter() {
-        let k: String = k.extract()?;
+        let k: String = k
+            .extract()
+            .map_err(|_| value_error("gain names must be strings"))?;
         if k != "name" && !valid.contains(&k.as_str()) {
             return Err(value_error(format!(
                 "unknown gain '{k}' for controller {name}; valid: {}",
@@ -409,7 +417,9 @@ pub fn controller_of(d: &Dict<'_>, seed: u64) -> PyResult<ControllerSpec> {
             .map_err(|_| value_error("cross_term must be True or False"))?;
     }
     if let Some(v) = get(d, "critic_step")? {
-        let s: String = v.extract()?;
+        let s: String = v
+            .extract()
+            .map_err(|_| value_error("critic_step must be 'semi_implicit' or 'euler'"))?;
         ac.critic_step = match s.as_str() {
             "semi_implicit" => CriticStep::SemiImplicit,
             "euler" => CriticStep::ExplicitEuler,
@@ -423,6 +433,11 @@ pub fn controller_of(d: &Dict<'_>, seed: u64) -> PyResult<ControllerSpec> {
     ac.validate().map_err(to_py)?;
     if let Some(mut x) = spec.extrapolation {
         if let Some(v) = get(d, "n_points")? {
+            if v.is_instance_of::<pyo3::types::PyBool>() {
+                return Err(value_error(
+                    "n_points must be an integer in [0, 10000] (got a bool)",
+                ));
+            }
             let n: i64 = v
                 .extract()
                 .map_err(|_| value_error("n_points must be an integer in [0, 10000]"))?;
