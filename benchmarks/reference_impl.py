@@ -32,7 +32,7 @@ from typing import Any, Dict, Mapping, Optional, Tuple
 
 import numpy as np
 
-MASK = (1 << 64) - 1
+from fmwr.seeds import MASK, derive_seed, splitmix64
 
 # -- gains --------------------------------------------------------------------------
 
@@ -66,19 +66,8 @@ def rise_ac_gains() -> Dict[str, Any]:
 # -- the noise generator (rust/core/rng.rs) --------------------------------------------
 
 
-def _splitmix64(state: int) -> Tuple[int, int]:
-    state = (state + 0x9E3779B97F4A7C15) & MASK
-    z = state
-    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & MASK
-    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & MASK
-    return state, z ^ (z >> 31)
-
-
-def derive_seed(seed: int, index: int) -> int:
-    s = (seed ^ ((index * 0xD1B54A32D192ED03) & MASK)) & MASK
-    s, _ = _splitmix64(s)
-    _, z = _splitmix64(s)
-    return z
+# splitmix64 / derive_seed: the core's seeding, ported once in fmwr.seeds.
+_splitmix64 = splitmix64
 
 
 def gaussian_noise(seed: int, n_samples: int, std: float) -> np.ndarray:

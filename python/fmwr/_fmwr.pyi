@@ -24,6 +24,7 @@ __all__ = [
     "rollout_disturbed",
     "simulate",
     "controller_names",
+    "derive_seed",
     "valid_gains",
     "ideal_weights",
     "validate_params",
@@ -150,6 +151,9 @@ def sweep(
     """
 
 # -- introspection and validation -------------------------------------------------
+
+def derive_seed(seed: int, index: int) -> int:
+    """The core's seed of stream ``index`` of the family ``seed`` (both in ``[0, 2**64)``)."""
 
 def controller_names() -> List[str]:
     """Names of the shipped controllers, in table order."""

@@ -881,35 +881,17 @@ def render_report(
                      (3, "3. its weights converge within about 6 s")):
         L.append(f"| {title} | " + " | ".join(claim_cell(n, c, by_case[c]) for c in cases) + " |")
     L.append("")
-    L.append("**Claim 1 — RISE-AC RL tracks more closely than Robust-based RL** (Figs. 3, 4a, 7, 8).")
-    L.append("")
-    for case, ocs in by_case.items():
-        L.append("- " + claim_tracking(case, ocs)[1])
-    L.append("")
-    L.append("**Claim 2 — … with less control effort** (Fig. 10: 1289 vs 1392 N·m·s in Case 2).")
-    L.append("")
-    for case, ocs in by_case.items():
-        L.append("- " + claim_effort(case, ocs)[1])
-    L.append("")
-    L.append("**Claim 3 — the actor and critic weights converge within about 6 s** (Figs. 5, 9).")
-    L.append("")
-    for case, ocs in by_case.items():
-        L.append("- " + claim_weights(case, ocs)[1])
-    L.append("")
-    abl = [s for case, ocs in by_case.items() for s in ablations(case, ocs)]
-    if abl:
-        L.append("## What each part contributes (ablations)")
-        L.append("")
-        for s in abl:
-            L.append("- " + s)
-        L.append("")
-    lm = [s for case, ocs in by_case.items() for s in learning_mode(case, ocs)]
-    if lm:
-        L.append("## Where the learning mode stands")
-        L.append("")
-        for s in lm:
-            L.append("- " + s)
-        L.append("")
+    for heading, claim in (
+        ("**Claim 1 — RISE-AC RL tracks more closely than Robust-based RL** (Figs. 3, 4a, 7, 8).", claim_tracking),
+        ("**Claim 2 — … with less control effort** (Fig. 10: 1289 vs 1392 N·m·s in Case 2).", claim_effort),
+        ("**Claim 3 — the actor and critic weights converge within about 6 s** (Figs. 5, 9).", claim_weights),
+    ):
+        L += [heading, ""] + ["- " + claim(case, ocs)[1] for case, ocs in by_case.items()] + [""]
+    for title, per_case in (("What each part contributes (ablations)", ablations),
+                            ("Where the learning mode stands", learning_mode)):
+        items = [s for case, ocs in by_case.items() for s in per_case(case, ocs)]
+        if items:
+            L += [f"## {title}", ""] + ["- " + s for s in items] + [""]
     if robustness:
         L.extend(robustness)
         L.append("")

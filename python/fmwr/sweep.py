@@ -38,30 +38,7 @@ from .params import RobotParams
 from .profiles import Constant, Samples, Sinusoids, profile_bound
 from .result import CHANNELS, SimulationResult
 from .scenario import Scenario, WheelGround, as_scenario
-
-_MASK = (1 << 64) - 1
-
-
-# -- seeds ---------------------------------------------------------------------
-
-def _splitmix64(state: int) -> Tuple[int, int]:
-    state = (state + 0x9E3779B97F4A7C15) & _MASK
-    z = state
-    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK
-    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK
-    return state, z ^ (z >> 31)
-
-
-def derive_seed(seed: int, index: int) -> int:
-    """``fmwr_core::rng::derive_seed``: the seed of stream ``index`` of a family seeded by ``seed``.
-
-    Both arguments are integers in ``[0, 2**64)``; so is the result.
-    """
-    s = (seed ^ ((index * 0xD1B54A32D192ED03) & _MASK)) & _MASK
-    s, _ = _splitmix64(s)
-    _, z = _splitmix64(s)
-    return z
-
+from .seeds import derive_seed  # the core's fmwr_core::rng::derive_seed, ported exactly
 
 #: Stream of a run's seed family used for the sweep's draws (1 is the noise, 2 the
 #: extrapolation points, see rust/core/sim.rs and rust/py/src/convert.rs).

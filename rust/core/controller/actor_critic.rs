@@ -246,6 +246,8 @@ pub struct ActorCritic {
 
 /// Bellman pieces at one error `e` for the policy of `Wa`.
 struct Bellman {
+    /// velocity rows of `∇ψ(e)ᵀ Ŵa`, which the policy and the D1 term reuse
+    gv: Vec3,
     omega: Weights,
     cost: f64,
 }
@@ -374,7 +376,7 @@ impl ActorCritic {
         }
         // ûᵀRû = ¼ (∇ψᵀWa)ᵀ G R⁻¹ Gᵀ (∇ψᵀWa)
         cost += 0.25 * gv.component_mul(&gv).dot(&self.nominal.s);
-        Bellman { omega, cost }
+        Bellman { gv, omega, cost }
     }
 
     /// `û` in wheel torques and `B û`, for `Wa` at error `e` and heading `φ`.
@@ -385,8 +387,9 @@ impl ActorCritic {
 
     /// One step: policy at the current weights, then the critic and actor updates.
     pub fn step(&mut self, e: &State, phi: f64) -> AcOutput {
-        let (u, F) = self.policy(e, phi);
+        // ∇ψ(e)ᵀŴa once: for the policy, the Bellman error and the D1 term.
         let here = self.bellman_at(e, &self.Wa);
+        let (u, F) = self.nominal.policy_from_grad(&here.gv, phi);
         let bellman = here.cost + self.Wc.dot(&here.omega);
         let rejected = match self.extrapolation {
             Some(x) if x.n_points > 0 => self.update_extrapolated(e, &here, &x),
@@ -408,7 +411,7 @@ impl ActorCritic {
         let gs = self.gains;
         let kappa = self.dt * gs.eta_c;
         let omega = &here.omega;
-        // Γ stays exactly symmetric: its updates are outer products of one vector.
+        // Γ stays symmetric (to rounding): its updates are outer products of one vector.
         let Gw = self.Gamma * omega;
         let s = omega.dot(&Gw);
         let rho = 1.0 + gs.nu * s;
@@ -432,21 +435,20 @@ impl ActorCritic {
                 self.Gamma.ger(alpha, &Gw, &Gw, sigma);
             }
         }
-        self.Wa = self.actor_step(e, omega, rho);
+        self.Wa = self.actor_step(e, here, rho);
     }
 
     /// Actor (47) toward the current critic, semi-implicit in its linear part so any
     /// `ηa1 + ηa2` is stable: `(Ŵa + Δt (ηa1 Ŵc + (ηa/4) D1 Ŵa ωᵀŴc/ρ)) / (1 + Δt (ηa1 + ηa2))`.
     #[inline]
-    fn actor_step(&self, e: &State, omega: &Weights, rho: f64) -> Weights {
+    fn actor_step(&self, e: &State, here: &Bellman, rho: f64) -> Weights {
         let gs = &self.gains;
         let h = self.dt;
         let mut drive = self.Wc * gs.eta_a1;
         if gs.cross_term && gs.eta_a > 0.0 {
-            let gv = Self::grad_v(e, &self.Wa);
-            let Gs = self.G_u(&gv) * -2.0; // [0; s ∘ gv]
+            let Gs = self.G_u(&here.gv) * -2.0; // [0; s ∘ gv]
             let D1_Wa = grad_psi_times(e, &Gs);
-            drive += D1_Wa * (0.25 * gs.eta_a * omega.dot(&self.Wc) / rho);
+            drive += D1_Wa * (0.25 * gs.eta_a * here.omega.dot(&self.Wc) / rho);
         }
         (self.Wa + drive * h) / (1.0 + h * (gs.eta_a1 + gs.eta_a2))
     }
@@ -485,7 +487,7 @@ impl ActorCritic {
         self.Lambda = self.Lambda * (1.0 - h * x.forgetting) + Phi * h;
         // Actor follows the critic (no Γ here: the D1 term, if on, is normalised by ‖ω‖²).
         let rho = 1.0 + self.gains.nu * here.omega.norm_squared();
-        let candidate = self.actor_step(e, &here.omega, rho);
+        let candidate = self.actor_step(e, here, rho);
         if !x.guard || self.admissible(&candidate) {
             self.Wa = candidate;
             return false;

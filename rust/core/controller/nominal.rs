@@ -45,7 +45,13 @@ impl Nominal {
     #[inline]
     pub fn policy(&self, e: &State, phi: f64, W: &Weights) -> (Wheels, Vec3) {
         let g = grad_psi_t_times(e, W);
-        let f = Vec3::new(g[3], g[4], g[5]).component_div(&self.m) * (-0.5 / self.R);
+        self.policy_from_grad(&Vec3::new(g[3], g[4], g[5]), phi)
+    }
+
+    /// [`Nominal::policy`] from `g_v` already computed.
+    #[inline]
+    pub fn policy_from_grad(&self, gv: &Vec3, phi: f64) -> (Wheels, Vec3) {
+        let f = gv.component_div(&self.m) * (-0.5 / self.R);
         let k = 4.0 / (self.r * self.r);
         (
             wheel_speeds(phi, self.r, self.L, &f),

@@ -396,6 +396,15 @@ pub fn controller_of(d: &Dict<'_>, seed: u64) -> PyResult<ControllerSpec> {
             }
         };
     }
+    macro_rules! set_b {
+        ($target:expr, $key:literal) => {
+            if let Some(v) = get(d, $key)? {
+                $target = v
+                    .extract()
+                    .map_err(|_| value_error(concat!($key, " must be True or False")))?;
+            }
+        };
+    }
     set_f!(ac.R, "R");
     if let Some(v) = get(d, "Q")? {
         let q = vec_of(&v, "Q", 6, true)?;
@@ -411,11 +420,7 @@ pub fn controller_of(d: &Dict<'_>, seed: u64) -> PyResult<ControllerSpec> {
     set_f!(ac.k_M, "k_M");
     set_f!(ac.Gamma0, "Gamma0");
     set_f!(ac.Gamma_max, "Gamma_max");
-    if let Some(v) = get(d, "cross_term")? {
-        ac.cross_term = v
-            .extract()
-            .map_err(|_| value_error("cross_term must be True or False"))?;
-    }
+    set_b!(ac.cross_term, "cross_term");
     if let Some(v) = get(d, "critic_step")? {
         let s: String = v
             .extract()
@@ -457,16 +462,8 @@ pub fn controller_of(d: &Dict<'_>, seed: u64) -> PyResult<ControllerSpec> {
         set_f!(x.nu, "nu_ls");
         set_f!(x.guard_margin, "guard_margin");
         set_f!(x.escape_tol, "escape_tol");
-        if let Some(v) = get(d, "around_current")? {
-            x.around_current = v
-                .extract()
-                .map_err(|_| value_error("around_current must be True or False"))?;
-        }
-        if let Some(v) = get(d, "guard")? {
-            x.guard = v
-                .extract()
-                .map_err(|_| value_error("guard must be True or False"))?;
-        }
+        set_b!(x.around_current, "around_current");
+        set_b!(x.guard, "guard");
         x.validate().map_err(to_py)?;
         spec.extrapolation = Some(x);
     } else {

@@ -268,6 +268,12 @@ fn validate_controller(controller: &Bound<'_, PyDict>) -> PyResult<()> {
     controller_of(controller, 0).map(|_| ())
 }
 
+/// `fmwr_core::rng::derive_seed(seed, index)`: the seed of stream `index` of a family.
+#[pyfunction]
+fn derive_seed(seed: u64, index: u64) -> u64 {
+    fmwr_core::rng::derive_seed(seed, index)
+}
+
 /// Names of the shipped controllers.
 #[pyfunction]
 fn controller_names() -> Vec<&'static str> {
@@ -302,6 +308,7 @@ fn _fmwr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(rollout_disturbed, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(controller_names, m)?)?;
+    m.add_function(wrap_pyfunction!(derive_seed, m)?)?;
     m.add_function(wrap_pyfunction!(valid_gains, m)?)?;
     m.add_function(wrap_pyfunction!(ideal_weights, m)?)?;
     m.add_function(wrap_pyfunction!(validate_params, m)?)?;
