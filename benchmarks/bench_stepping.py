@@ -87,7 +87,10 @@ def round_trip(name: str, steps: int, repeat: int) -> Dict[str, float]:
 
 def batch(n: int, threads: int, steps: int, repeat: int, plant_only: bool = False) -> float:
     """Robot-steps per second."""
-    plant = fmwr.BatchPlant("case2", n=n, seeds=0, threads=threads)
+    # A fixed torque drives the robot away from the reference; with the runaway bounds on, the
+    # plant alone would be stopped as diverged after ~16 s. Same plant, bounds far away.
+    scn = fmwr.Scenario.case2().replace(max_error=1e9, max_speed=1e9) if plant_only else "case2"
+    plant = fmwr.BatchPlant(scn, n=n, seeds=0, threads=threads)
     ctl = fmwr.BatchController("rise_only", n=n, scenario="case2", threads=threads)
     tau_fixed = np.tile([-0.1, -0.1, 0.1, 0.1], (n, 1))
     out_x = np.empty((n, 6))

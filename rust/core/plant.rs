@@ -156,13 +156,19 @@ impl Plant {
     /// `q̈` from eq. (4) plus the moving-COM terms.
     #[inline]
     pub fn accel(&self, x: &State, tau: &Wheels, tau_ext: &Wheels, exo: &Exo) -> Vec3 {
-        let p = &self.cfg.params;
         let phid = x[5];
         // One sincos per evaluation, shared by B, C, M and the wheel speeds.
         let rot = Rot::of(x[2]);
         let tau_eff = self.wheels_rot(x, rot, tau, tau_ext, exo).tau_eff;
+        self.accel_of(rot, phid, &tau_eff, exo)
+    }
+
+    /// `q̈` given the torques that reach the ground.
+    #[inline]
+    fn accel_of(&self, rot: Rot, phid: f64, tau_eff: &Wheels, exo: &Exo) -> Vec3 {
+        let p = &self.cfg.params;
         let mut f =
-            generalised_force_rot(rot, p.r, p.L(), &tau_eff) - coriolis(rot, phid, &exo.c, exo.mb);
+            generalised_force_rot(rot, p.r, p.L(), tau_eff) - coriolis(rot, phid, &exo.c, exo.mb);
         if self.cfg.com_dynamics {
             f -= com_motion(rot, phid, &exo.c, &exo.cd, &exo.cdd, exo.mb);
         }
@@ -186,12 +192,33 @@ impl Plant {
         exo: [&Exo; 3],
         dt: f64,
     ) -> State {
+        self.step_seeing(x, tau, tau_ext, exo, dt).0
+    }
+
+    /// [`Plant::step`], also returning what its first stage computed at the step's
+    /// start: the wheel diagnostics and the true lumped disturbance
+    /// ([`Plant::lumped_disturbance`]), the same bits as asking for them apart.
+    /// A recording reads them here instead of evaluating the dynamics once more.
+    #[inline]
+    pub fn step_seeing(
+        &self,
+        x: &State,
+        tau: &Wheels,
+        tau_ext: &Wheels,
+        exo: [&Exo; 3],
+        dt: f64,
+    ) -> (State, WheelDiagnostics, Vec3) {
+        let p = &self.cfg.params;
         let h2 = 0.5 * dt;
-        let k1 = self.deriv(x, tau, tau_ext, exo[0]);
+        let rot = Rot::of(x[2]);
+        let wd = self.wheels_rot(x, rot, tau, tau_ext, exo[0]);
+        let a1 = self.accel_of(rot, x[5], &wd.tau_eff, exo[0]);
+        let d_true = self.M0.mul(&a1) - generalised_force(x[2], p.r, p.L(), tau);
+        let k1 = State::new(x[3], x[4], x[5], a1[0], a1[1], a1[2]);
         let k2 = self.deriv(&(x + k1 * h2), tau, tau_ext, exo[1]);
         let k3 = self.deriv(&(x + k2 * h2), tau, tau_ext, exo[1]);
         let k4 = self.deriv(&(x + k3 * dt), tau, tau_ext, exo[2]);
-        x + (k1 + (k2 + k3) * 2.0 + k4) * (dt / 6.0)
+        (x + (k1 + (k2 + k3) * 2.0 + k4) * (dt / 6.0), wd, d_true)
     }
 
     /// The true lumped disturbance relative to the controllers' nominal model,

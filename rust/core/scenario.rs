@@ -315,7 +315,7 @@ impl Default for Scenario<'_> {
 
 /// What the plant sees over one step, at its start: for logging and for the
 /// step-it-yourself user who asks what the last step did.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StepDetail {
     /// wheel normal loads (N)
     pub loads: Wheels,
@@ -447,6 +447,13 @@ impl<'a> ScenarioPlant<'a> {
     /// step" a caller stepping the plant itself asks for.
     pub fn step_with_detail(&mut self, tau: &Wheels) -> Result<StepDetail, Error> {
         self.state.step_with_detail(&self.scn, tau)
+    }
+
+    /// [`ScenarioPlant::step`], writing what the step saw at its start to `seen`
+    /// (see [`ScenarioPlantState::step_seeing`]).
+    #[inline]
+    pub fn step_seeing(&mut self, tau: &Wheels, seen: &mut StepDetail) -> Result<&State, Error> {
+        self.state.step_seeing(&profiles(&self.scn), tau, seen)
     }
 
     /// Advance one step of `dt` with `tau` (N·m) held, and return the new state.
@@ -686,9 +693,24 @@ impl ScenarioPlantState {
         scn: &Scenario<'_>,
         tau: &Wheels,
     ) -> Result<StepDetail, Error> {
-        let d = self.detail(tau);
-        self.step(scn, tau)?;
+        let mut d = StepDetail::default();
+        self.step_seeing(&profiles(scn), tau, &mut d)?;
         Ok(d)
+    }
+
+    /// [`ScenarioPlantState::step_with_profiles`], writing what the step saw at its
+    /// start ([`ScenarioPlantState::detail`]) to `seen` — from the integrator's first
+    /// stage, not by evaluating the dynamics again. `seen` is written also when the
+    /// step then diverges ([`Error::Diverged`]); not when the COM check at `t + Δt/2`
+    /// refuses it.
+    #[inline(never)]
+    pub fn step_seeing(
+        &mut self,
+        profiles: &Profiles<'_, '_>,
+        tau: &Wheels,
+        seen: &mut StepDetail,
+    ) -> Result<&State, Error> {
+        self.advance(profiles, tau, Some(seen))
     }
 
     /// [`ScenarioPlant::step`] for the scenario `scn` this state was made with.
@@ -708,19 +730,43 @@ impl ScenarioPlantState {
         profiles: &Profiles<'_, '_>,
         tau: &Wheels,
     ) -> Result<&State, Error> {
+        self.advance(profiles, tau, None)
+    }
+
+    /// The step itself; `seen`: where to write what its first stage saw (a constant
+    /// `None` compiles to the plain step).
+    #[inline(always)]
+    fn advance(
+        &mut self,
+        profiles: &Profiles<'_, '_>,
+        tau: &Wheels,
+        seen: Option<&mut StepDetail>,
+    ) -> Result<&State, Error> {
         let t = self.t();
         let dt = self.dt;
         let out = self.actuate(&self.start(), tau);
         let exo_half = self.grid.next_exo_of(profiles);
         self.plant.check_exo(t + 0.5 * dt, &exo_half)?;
         let exo1 = self.grid.next_exo_of(profiles);
-        let x = self.plant.step(
+        let (x, wd, d_true) = self.plant.step_seeing(
             &self.x,
             &out.tau,
             &self.disturbance(),
             [&self.exo, &exo_half, &exo1],
             dt,
         );
+        if let Some(d) = seen {
+            *d = StepDetail {
+                loads: wd.loads,
+                slip: wd.slip,
+                tau_eff: wd.tau_eff,
+                d_true,
+                noise: self.noise,
+                com: self.exo.c,
+                mass: self.exo.mb,
+                tau_applied: out.tau,
+            };
+        }
         if !all_finite_bounded(x.as_slice()) {
             return Err(Error::Diverged {
                 t,

@@ -307,73 +307,74 @@ pub fn run_with<C: Controller>(
             });
             break;
         }
-        if k % stride != 0 {
+        let pushed = if k % stride != 0 {
             // the command is held, not recomputed: no new guard decision on this step
-            let held = StepInfo {
+            StepInfo {
                 e: rs.error_of(plant.x()),
                 guard_rejected: false,
                 ..info
+            }
+        } else {
+            if actuated && k > 0 {
+                ctrl.set_applied(plant.state().accepted());
+            }
+            info = match sensor.as_mut() {
+                Some(m) => {
+                    let y = m.measure(plant.x());
+                    ctrl.step_with_reference(t, &y, &rs)
+                }
+                None => ctrl.step_with_reference(t, plant.x(), &rs),
             };
-            acc.push(t, &held, ctrl.weights());
-            if let Some(r) = rec.as_mut().filter(|_| k.is_multiple_of(opts.record_every)) {
-                push_sample(r, &plant, &rs, &held, ctrl.weights());
-            }
-            if k == n {
-                last = held;
-                break;
-            }
-            step_plant(&mut plant, &info.tau, &mut actuators, &mut diverged)?;
-            if diverged.is_some() {
-                break;
-            }
-            continue;
-        }
-        if actuated && k > 0 {
-            ctrl.set_applied(plant.state().accepted());
-        }
-        info = match sensor.as_mut() {
-            Some(m) => {
-                let y = m.measure(plant.x());
-                ctrl.step_with_reference(t, &y, &rs)
-            }
-            None => ctrl.step_with_reference(t, plant.x(), &rs),
-        };
-        if !all_finite_bounded(info.tau.as_slice()) {
-            diverged = Some(Error::Diverged {
-                t,
-                step: k,
-                quantity: "wheel torque",
-            });
-            break;
-        }
-        let weights = ctrl.weights();
-        if let Some((wc, wa)) = weights {
-            if !(all_finite_bounded(wc.as_slice()) && all_finite_bounded(wa.as_slice())) {
+            if let Some(quantity) = non_finite_output(&info, ctrl.weights()) {
                 diverged = Some(Error::Diverged {
                     t,
                     step: k,
-                    quantity: "critic/actor weights",
+                    quantity,
                 });
                 break;
             }
-        }
-        let pushed = if true_metrics {
-            StepInfo {
-                e: rs.error_of(plant.x()),
-                ..info
+            if true_metrics {
+                StepInfo {
+                    e: rs.error_of(plant.x()),
+                    ..info
+                }
+            } else {
+                info
             }
-        } else {
-            info
         };
+        let weights = ctrl.weights();
         acc.push(t, &pushed, weights);
-        if let Some(r) = rec.as_mut().filter(|_| k.is_multiple_of(opts.record_every)) {
-            push_sample(r, &plant, &rs, &pushed, weights);
-        }
+        let record = rec.as_mut().filter(|_| k.is_multiple_of(opts.record_every));
         if k == n {
+            if let Some(r) = record {
+                push_sample(r, &plant, &rs, &pushed, weights);
+                push_detail(r, &plant.detail(&pushed.tau));
+            }
             last = pushed;
             break;
         }
-        step_plant(&mut plant, &info.tau, &mut actuators, &mut diverged)?;
+        match record {
+            Some(r) => {
+                // the sample at t, then the step, whose first stage gives what it saw
+                push_sample(r, &plant, &rs, &pushed, weights);
+                let mut seen = StepDetail::default();
+                let stepped = step_plant(&mut plant, &pushed.tau, Some(&mut seen));
+                push_detail(r, &seen);
+                stepped
+            }
+            None => step_plant(&mut plant, &pushed.tau, None),
+        }
+        .map(|()| {
+            let s = plant.state();
+            actuators.push(s.applied(), s.saturated(), scn.dt);
+        })
+        .or_else(|e| match e {
+            Error::Diverged { .. } => {
+                diverged = Some(e);
+                Ok(())
+            }
+            e => Err(e),
+        })?;
         if diverged.is_some() {
             break;
         }
@@ -394,30 +395,41 @@ pub fn run_with<C: Controller>(
     })
 }
 
-/// One plant step under the held command; a divergence goes to `diverged`, other
-/// errors are returned.
+/// What makes a controller's step a divergence: a torque or a weight that is not
+/// finite and bounded.
+#[inline]
+fn non_finite_output(
+    info: &StepInfo,
+    weights: Option<(&Weights, &Weights)>,
+) -> Option<&'static str> {
+    if !all_finite_bounded(info.tau.as_slice()) {
+        return Some("wheel torque");
+    }
+    match weights {
+        Some((wc, wa))
+            if !(all_finite_bounded(wc.as_slice()) && all_finite_bounded(wa.as_slice())) =>
+        {
+            Some("critic/actor weights")
+        }
+        _ => None,
+    }
+}
+
+/// One plant step under the held command, writing what it saw to `seen` if asked.
 #[inline]
 fn step_plant(
     plant: &mut ScenarioPlant<'_>,
     tau: &Wheels,
-    actuators: &mut ActuatorSummary,
-    diverged: &mut Option<Error>,
+    seen: Option<&mut StepDetail>,
 ) -> Result<(), Error> {
-    match plant.step(tau) {
-        Ok(_) => {
-            let s = plant.state();
-            actuators.push(s.applied(), s.saturated(), plant.scenario().dt);
-            Ok(())
-        }
-        Err(e @ Error::Diverged { .. }) => {
-            *diverged = Some(e);
-            Ok(())
-        }
-        Err(e) => Err(e),
+    match seen {
+        Some(d) => plant.step_seeing(tau, d).map(|_| ()),
+        None => plant.step(tau).map(|_| ()),
     }
 }
 
-/// Append sample `info` (at the plant's time) to the recording.
+/// Append sample `info` (at the plant's time, before its step) to the recording;
+/// what the plant saw over the step follows with [`push_detail`].
 fn push_sample(
     r: &mut Recording,
     plant: &ScenarioPlant<'_>,
@@ -425,27 +437,30 @@ fn push_sample(
     info: &StepInfo,
     weights: Option<(&Weights, &Weights)>,
 ) {
-    let d = plant.detail(&info.tau);
     r.t.push(plant.t());
     r.x.extend_from_slice(plant.x().as_slice());
     r.x_ref.extend_from_slice(rs.q.as_slice());
     r.x_ref.extend_from_slice(rs.qd.as_slice());
     r.tau.extend_from_slice(info.tau.as_slice());
-    r.tau_applied.extend_from_slice(d.tau_applied.as_slice());
     r.F_ff.extend_from_slice(info.F_ff.as_slice());
     r.F_rl.extend_from_slice(info.F_rl.as_slice());
     r.chi.extend_from_slice(info.chi.as_slice());
-    r.d_true.extend_from_slice(d.d_true.as_slice());
-    r.loads.extend_from_slice(d.loads.as_slice());
-    r.slip.extend_from_slice(d.slip.as_slice());
-    r.com.extend_from_slice(d.com.as_slice());
-    r.mass.push(d.mass);
     r.bellman.push(info.bellman);
     r.guard.push(if info.guard_rejected { 1.0 } else { 0.0 });
     if let Some((wc, wa)) = weights {
         r.Wc.extend_from_slice(wc.as_slice());
         r.Wa.extend_from_slice(wa.as_slice());
     }
+}
+
+/// Append what the plant saw at the start of the sample's step.
+fn push_detail(r: &mut Recording, d: &StepDetail) {
+    r.tau_applied.extend_from_slice(d.tau_applied.as_slice());
+    r.d_true.extend_from_slice(d.d_true.as_slice());
+    r.loads.extend_from_slice(d.loads.as_slice());
+    r.slip.extend_from_slice(d.slip.as_slice());
+    r.com.extend_from_slice(d.com.as_slice());
+    r.mass.push(d.mass);
 }
 
 /// An open-loop rollout of `N` steps, row-major: states at the `N + 1` samples,

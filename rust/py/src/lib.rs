@@ -10,6 +10,11 @@ mod gym;
 mod stepping;
 mod sweep;
 
+// Freed recordings' pages are reused instead of unmapped (Cargo.toml says why).
+#[cfg(target_os = "linux")]
+#[global_allocator]
+static ALLOCATOR: tikv_jemallocator::Jemalloc = tikv_jemallocator::Jemalloc;
+
 use convert::{controller_of, kind_of_name, params_of, scenario_of, signal_of};
 use errors::{simulation_diverged, to_py, value_error};
 use fmwr_core::metrics::{Metric, Metrics};
