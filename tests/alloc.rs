@@ -100,6 +100,7 @@ fn plant_steps_do_not_allocate() {
         params: RobotParams::default(),
         wheel_ground: WheelGround::default_cases(),
         com_dynamics: true,
+        wheel_losses: Default::default(),
     };
     let plant = Plant::new(cfg).unwrap();
     // Case 2's COM path (eq. 44), a sampled mass profile and the case slip level
@@ -233,6 +234,7 @@ fn closed_loop_does_not_allocate() {
         params,
         wheel_ground: WheelGround::default_cases(),
         com_dynamics: true,
+        wheel_losses: Default::default(),
     })
     .unwrap();
     let mut spec = ControllerSpec::new(Kind::RiseAc);

@@ -7,7 +7,7 @@ Mecanum robots whose centre of mass is offset and moves.
 """
 # fmwr.sweep and fmwr.tune are callable modules (fmwr.sweep(...) runs a sweep, fmwr.tune(...) a
 # study; fmwr.sweep.Uniform, fmwr.tune.FAMILIES etc. are their names)
-from . import _fmwr, conventions, io, plot, reproduce, sweep, tune
+from . import _fmwr, conventions, identify, io, plot, reproduce, sweep, tune
 from .batch import BatchController, BatchPlant
 from .controllers import NAMES as CONTROLLERS
 from .controllers import Controller, valid_gains
@@ -18,7 +18,7 @@ from .plant import DisturbedRollout, Plant
 from .profiles import Constant, Samples, Sinusoids
 from .reference import Circle, FigureEight
 from .result import ResultSet, SimulationResult
-from .scenario import Actuator, Scenario, Sensor, WheelGround
+from .scenario import Actuator, Drive, Scenario, Sensor, WheelGround, WheelLosses
 from .simulate import compare, simulate
 from .stepping import StepBreakdown, SteppedController, SteppedPlant
 from .trajectory import Trajectory
@@ -34,6 +34,7 @@ __all__ = [
     "Constant",
     "Controller",
     "DisturbedRollout",
+    "Drive",
     "FigureEight",
     "Plant",
     "ResultSet",
@@ -49,9 +50,11 @@ __all__ = [
     "SteppedPlant",
     "Trajectory",
     "WheelGround",
+    "WheelLosses",
     "_fmwr",
     "compare",
     "conventions",
+    "identify",
     "io",
     "load_study",
     "plot",

@@ -48,7 +48,7 @@ from .controllers import Controller, as_controller
 from .facts import check_seed
 from .params import RobotParams
 from .reference import Circle, FigureEight
-from .scenario import Actuator, Scenario, Sensor, WheelGround, as_scenario
+from .scenario import Actuator, Drive, Scenario, Sensor, WheelGround, WheelLosses, as_scenario
 from .trajectory import Trajectory
 
 PathLike = Union[str, Path]
@@ -157,6 +157,8 @@ _NESTED_FIELDS: Dict[str, Tuple[str, ...]] = {
     "wheel_ground": tuple(f.name for f in dataclasses.fields(WheelGround)),
     "actuator": tuple(f.name for f in dataclasses.fields(Actuator)),
     "sensor": tuple(f.name for f in dataclasses.fields(Sensor)),
+    "wheel_losses": tuple(f.name for f in dataclasses.fields(WheelLosses)),
+    "drive": tuple(f.name for f in dataclasses.fields(Drive)),
 }
 _REFERENCE_FIELDS: Dict[str, Tuple[str, ...]] = {
     "circle": ("kind", *(f.name for f in dataclasses.fields(Circle))),
@@ -167,7 +169,7 @@ _REFERENCE_FIELDS: Dict[str, Tuple[str, ...]] = {
 
 def _check_tables(d: Mapping[str, Any]) -> None:
     """Raise ValueError for a nested scenario table that is not a table or has an unknown key."""
-    for name in ("params", "wheel_ground", "actuator", "sensor", "reference"):
+    for name in ("params", "wheel_ground", "actuator", "sensor", "wheel_losses", "drive", "reference"):
         if name not in d:
             continue
         table = d[name]

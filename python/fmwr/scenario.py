@@ -15,7 +15,7 @@ import numpy as np
 
 from . import _fmwr
 from .checks import count, real, reals
-from .facts import ACTUATORS, PRESETS, SENSOR, WHEEL_GROUND, WHEEL_GROUND_NONE
+from .facts import ACTUATORS, NAMES, PRESETS, SENSOR, WHEEL_GROUND, WHEEL_GROUND_NONE
 from .params import RobotParams
 from .profiles import Constant, Profile, Samples, Sinusoids, as_profile
 from .reference import Circle, Reference, reference_from_dict
@@ -126,6 +126,90 @@ class Sensor:
         }
 
 
+_LOSSES = PRESETS["default"]["wheel_losses"]
+_DRIVE = PRESETS["default"]["drive"]
+
+
+@dataclass(frozen=True)
+class WheelLosses:
+    """Roller losses of the Mecanum wheels (docs/identify.md); defaults: none (the paper's).
+
+    A roller spins only when its wheel's contact point moves sideways (body frame), at
+    ``u = √2 v_lateral``; it loses ``f u`` with ``f = roller_visc u + roller_mu N tanh(u /
+    roller_speed_s)`` (``N``: the wheel's load). Driving straight costs nothing extra;
+    sideways and spinning do.
+
+    Attributes:
+        roller_visc: viscous loss per wheel, N·s/m (≥ 0).
+        roller_mu: rolling-resistance coefficient of the rollers (≥ 0).
+        roller_speed_s: smoothing speed of that resistance, m/s (> 0).
+    """
+
+    roller_visc: float = _LOSSES["roller_visc"]
+    roller_mu: float = _LOSSES["roller_mu"]
+    roller_speed_s: float = _LOSSES["roller_speed_s"]
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            object.__setattr__(self, f.name, real(getattr(self, f.name), f"wheel_losses.{f.name}"))
+
+    def to_dict(self) -> Dict[str, Any]:
+        return {f.name: float(getattr(self, f.name)) for f in fields(self)}
+
+
+def _wheels4(v: Any, name: str) -> Tuple[float, ...]:
+    if isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_)):
+        v = (v,) * 4
+    return reals(v, name, 4, "one per wheel (fmwr's order), or one number")
+
+
+@dataclass(frozen=True)
+class Drive:
+    """What a wheel command is, and what a motor does at a zero command; defaults: the
+    paper's (the command is the torque, nothing happens at zero).
+
+    With ``command="voltage"`` (volts) or ``"duty"`` (a fraction in [−1, 1] of ``voltage``)
+    each wheel's torque is its motor line ``stall_torque (V/voltage − θ̇/no_load_speed)``;
+    the :class:`Actuator` (limit, lag) acts on it. At a zero command ``coast`` decides:
+    ``"floating"`` (no torque), ``"shorted"`` (back-EMF braking ``−stall_torque θ̇ /
+    no_load_speed``) or ``"braking"`` (``brake_torque`` against the wheel's spin).
+
+    Attributes:
+        command: ``"torque"``, ``"duty"`` or ``"voltage"``.
+        voltage: rated voltage, V (> 0): that of the motor line and of duty 1.
+        stall_torque: per wheel, stall torque at the wheel at ``voltage``, N·m (> 0).
+        no_load_speed: per wheel, no-load wheel speed at ``voltage``, rad/s (> 0).
+        coast: ``"floating"``, ``"shorted"`` or ``"braking"``.
+        brake_torque: the braking coast's torque, N·m (≥ 0).
+    """
+
+    command: str = _DRIVE["command"]
+    voltage: float = _DRIVE["voltage"]
+    stall_torque: Tuple[float, ...] = tuple(_DRIVE["stall_torque"])
+    no_load_speed: Tuple[float, ...] = tuple(_DRIVE["no_load_speed"])
+    coast: str = _DRIVE["coast"]
+    brake_torque: float = _DRIVE["brake_torque"]
+
+    def __post_init__(self) -> None:
+        for name in ("command", "coast"):
+            if getattr(self, name) not in NAMES[name]:
+                raise ValueError(f"drive.{name} must be one of {', '.join(map(repr, NAMES[name]))} (got {getattr(self, name)!r})")
+        for name in ("voltage", "brake_torque"):
+            object.__setattr__(self, name, real(getattr(self, name), f"drive.{name}"))
+        for name in ("stall_torque", "no_load_speed"):
+            object.__setattr__(self, name, _wheels4(getattr(self, name), f"drive.{name}"))
+
+    def to_dict(self) -> Dict[str, Any]:
+        return {
+            "command": self.command,
+            "voltage": float(self.voltage),
+            "stall_torque": list(self.stall_torque),
+            "no_load_speed": list(self.no_load_speed),
+            "coast": self.coast,
+            "brake_torque": float(self.brake_torque),
+        }
+
+
 def _payload(mass: Profile, mb: float) -> Profile:
     """The added mass Δm(t) of a body-mass profile ``mb + Δm(t)``."""
     if isinstance(mass, Constant):
@@ -154,6 +238,8 @@ def _field_values(d: Mapping[str, Any]) -> Dict[str, Any]:
         "dt": float(d["dt"]),
         "actuator": Actuator(**d["actuator"]),
         "sensor": Sensor(**d["sensor"]),
+        "wheel_losses": WheelLosses(**d["wheel_losses"]),
+        "drive": Drive(**d["drive"]),
         "control_dt": float(d["control_dt"]),
         "max_error": float(d["max_error"]),
         "max_speed": float(d["max_speed"]),
@@ -183,6 +269,8 @@ class Scenario:
         duration: s (> 0). dt: integration step, s (> 0, ≤ duration).
         actuator: the wheel actuators between the command and the plant (:class:`Actuator`).
         sensor: what the controller sees (:class:`Sensor`).
+        wheel_losses: the Mecanum rollers' losses (:class:`WheelLosses`; none by default).
+        drive: what a command is and what a motor does at zero (:class:`Drive`).
         control_dt: control period, s: a whole multiple of ``dt``; the torque is held
             between control steps. 0 (default): every plant step.
         max_error, max_speed: a run whose position error ``‖(x − xr, y − yr)‖`` (m) or
@@ -205,6 +293,8 @@ class Scenario:
     dt: float = _DEFAULT["dt"]
     actuator: Actuator = field(default_factory=Actuator)
     sensor: Sensor = field(default_factory=Sensor)
+    wheel_losses: WheelLosses = field(default_factory=WheelLosses)
+    drive: Drive = field(default_factory=Drive)
     control_dt: float = _DEFAULT["control_dt"]
     max_error: float = _DEFAULT["max_error"]
     max_speed: float = _DEFAULT["max_speed"]
@@ -221,6 +311,10 @@ class Scenario:
             raise ValueError(f"actuator must be a fmwr.Actuator (got {type(self.actuator).__name__})")
         if not isinstance(self.sensor, Sensor):
             raise ValueError(f"sensor must be a fmwr.Sensor (got {type(self.sensor).__name__})")
+        if not isinstance(self.wheel_losses, WheelLosses):
+            raise ValueError(f"wheel_losses must be a fmwr.WheelLosses (got {type(self.wheel_losses).__name__})")
+        if not isinstance(self.drive, Drive):
+            raise ValueError(f"drive must be a fmwr.Drive (got {type(self.drive).__name__})")
         if not isinstance(self.params, RobotParams):
             raise ValueError(f"params must be a fmwr.RobotParams (got {type(self.params).__name__})")
         if not isinstance(self.wheel_ground, WheelGround):
@@ -304,6 +398,8 @@ class Scenario:
             "dt": float(self.dt),
             "actuator": self.actuator.to_dict(),
             "sensor": self.sensor.to_dict(),
+            "wheel_losses": self.wheel_losses.to_dict(),
+            "drive": self.drive.to_dict(),
             "control_dt": float(self.control_dt),
             "max_error": float(self.max_error),
             "max_speed": float(self.max_speed),
@@ -323,6 +419,8 @@ class Scenario:
             "wheel_ground": self.wheel_ground.to_dict(),
             "actuator": self.actuator.to_dict(),
             "sensor": self.sensor.to_dict(),
+            "wheel_losses": self.wheel_losses.to_dict(),
+            "drive": self.drive.to_dict(),
             "control_dt": float(self.control_dt),
             "max_error": float(self.max_error),
             "max_speed": float(self.max_speed),
@@ -341,7 +439,7 @@ class Scenario:
         unknown = set(d) - known
         if unknown:
             raise ValueError(f"unknown scenario field(s): {', '.join(sorted(unknown))}; valid: {', '.join(sorted(known))}")
-        for k in ("params", "wheel_ground", "reference", "actuator", "sensor"):
+        for k in ("params", "wheel_ground", "reference", "actuator", "sensor", "wheel_losses", "drive"):
             if k in d and not isinstance(d[k], Mapping):
                 raise ValueError(f"scenario.{k} must be a table (got {d[k]!r})")
         if "params" in d:
@@ -352,6 +450,10 @@ class Scenario:
             d["actuator"] = Actuator(**d["actuator"])
         if "sensor" in d:
             d["sensor"] = Sensor(**d["sensor"])
+        if "wheel_losses" in d:
+            d["wheel_losses"] = WheelLosses(**d["wheel_losses"])
+        if "drive" in d:
+            d["drive"] = Drive(**d["drive"])
         if "reference" in d:
             d["reference"] = reference_from_dict(d["reference"])
         # x0 and tau_ext are checked (sequences of numbers) by the constructor

@@ -68,6 +68,7 @@ pub mod scenario;
 pub mod sensor;
 pub mod trajectory;
 pub mod wheel_ground;
+pub mod wheel_losses;
 
 #[cfg(feature = "std")]
 pub mod gym;

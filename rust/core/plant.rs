@@ -8,6 +8,7 @@ use crate::dynamics::{
 use crate::error::Error;
 use crate::params::RobotParams;
 use crate::wheel_ground::{friction_torques, normal_loads, slip_ratios, WheelGround};
+use crate::wheel_losses::WheelLosses;
 
 /// What the plant is made of.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -18,6 +19,8 @@ pub struct PlantConfig {
     pub wheel_ground: WheelGround,
     /// include the `ċ`, `c̈` terms of a moving COM (docs/decisions.md, decision 5)
     pub com_dynamics: bool,
+    /// roller losses of the Mecanum wheels (decision 73; none by default)
+    pub wheel_losses: WheelLosses,
 }
 
 impl PlantConfig {
@@ -27,6 +30,7 @@ impl PlantConfig {
             params,
             wheel_ground: WheelGround::none(),
             com_dynamics: true,
+            wheel_losses: WheelLosses::none(),
         }
     }
 }
@@ -82,6 +86,7 @@ impl Plant {
     pub fn new(cfg: PlantConfig) -> Result<Self, Error> {
         cfg.params.validate()?;
         cfg.wheel_ground.validate()?;
+        cfg.wheel_losses.validate()?;
         Ok(Self {
             cfg,
             M0: MassMatrix::nominal(&cfg.params, cfg.params.mb),
@@ -165,6 +170,11 @@ impl Plant {
             generalised_force_rot(rot, p.r, p.L(), &tau_eff) - coriolis(rot, phid, &exo.c, exo.mb);
         if self.cfg.com_dynamics {
             f -= com_motion(rot, phid, &exo.c, &exo.cd, &exo.cdd, exo.mb);
+        }
+        if !self.cfg.wheel_losses.is_none() {
+            let qd = Vec3::new(x[3], x[4], x[5]);
+            let loads = normal_loads(p, &exo.c, exo.mb);
+            f += crate::wheel_losses::roller_force(&self.cfg.wheel_losses, p, rot, &qd, &loads);
         }
         MassMatrix::at(p, rot, &exo.c, exo.mb).solve(&f)
     }

@@ -17,6 +17,7 @@ use crate::reference::{RefSample, Reference};
 use crate::rng::{derive_seed, Rng, STREAM_NOISE};
 use crate::sensor::Sensor;
 use crate::trajectory::Trajectory;
+use crate::wheel_losses::Drive;
 
 /// Most steps (duration/dt) a scenario may have.
 pub const MAX_STEPS: usize = 100_000_000;
@@ -100,6 +101,8 @@ pub struct Scenario<'a> {
     pub actuator: Actuator,
     /// what the controller sees (decision 70)
     pub sensor: Sensor,
+    /// what a wheel command is and what a motor does at zero command (decisions 74, 75)
+    pub drive: Drive,
     /// control period (s), a whole multiple of `dt`; 0: every plant step (decision 70)
     pub control_dt: f64,
     /// a run whose position error `‖(x − xr, y − yr)‖` exceeds this (m) has run away
@@ -121,6 +124,7 @@ impl<'a> Scenario<'a> {
     pub fn validate(&self) -> Result<(), Error> {
         self.plant.params.validate()?;
         self.plant.wheel_ground.validate()?;
+        self.plant.wheel_losses.validate()?;
         self.reference.validate()?;
         // A Trajectory is validated when it is made; nothing here can be out of range.
         for v in self.x0.iter() {
@@ -134,6 +138,7 @@ impl<'a> Scenario<'a> {
         positive("dt", self.dt)?;
         self.actuator.validate()?;
         self.sensor.validate()?;
+        self.drive.validate()?;
         positive("max_error", self.max_error)?;
         positive("max_speed", self.max_speed)?;
         if !(self.control_dt == 0.0 || self.control_stride().is_some()) {
@@ -303,6 +308,8 @@ impl Scenario<'_> {
         "slip",
         "actuator",
         "sensor",
+        "wheel_losses",
+        "drive",
     ];
 }
 
@@ -493,6 +500,7 @@ pub struct ScenarioPlantState {
     exo: Exo,
     noise: Wheels,
     actuator: Actuator,
+    drive: Drive,
     /// the torque applied over the last step (the lag's state)
     applied: Wheels,
     /// the actuators cut the command of the last step
@@ -521,6 +529,7 @@ impl ScenarioPlantState {
             exo,
             noise: Wheels::zeros(),
             actuator: scn.actuator,
+            drive: scn.drive,
             applied: Wheels::zeros(),
             saturated: false,
             accepted: Wheels::zeros(),
@@ -573,6 +582,9 @@ impl ScenarioPlantState {
     /// What the actuators apply over a step from `start` under the command `tau`.
     #[inline]
     fn actuate(&self, start: &StepStart, tau: &Wheels) -> crate::actuator::Output {
+        if !self.drive.is_passthrough() {
+            return self.drive_and_actuate(start, tau);
+        }
         if self.actuator.is_ideal() {
             return crate::actuator::Output {
                 tau: *tau,
@@ -585,6 +597,17 @@ impl ScenarioPlantState {
         let theta_dot = wheel_speeds(x[2], p.r, p.L(), &Vec3::new(x[3], x[4], x[5]));
         self.actuator
             .output(tau, &theta_dot, &start.applied, self.dt)
+    }
+
+    /// [`ScenarioPlantState::actuate`] for a command that is not a torque, or a motor
+    /// that brakes at zero command: the drive's torque, then the actuator.
+    fn drive_and_actuate(&self, start: &StepStart, cmd: &Wheels) -> crate::actuator::Output {
+        let p = self.plant.params();
+        let x = &start.x;
+        let theta_dot = wheel_speeds(x[2], p.r, p.L(), &Vec3::new(x[3], x[4], x[5]));
+        let tau = self.drive.torques(cmd, &theta_dot);
+        self.actuator
+            .output(&tau, &theta_dot, &start.applied, self.dt)
     }
 
     #[inline]
@@ -880,6 +903,7 @@ pub mod presets {
                 params,
                 wheel_ground: WheelGround::default_cases(),
                 com_dynamics: true,
+                wheel_losses: crate::wheel_losses::WheelLosses::none(),
             },
             reference: Reference::default(),
             trajectory: None,
@@ -894,6 +918,7 @@ pub mod presets {
             seed: 0,
             actuator: Actuator::ideal(),
             sensor: Sensor::exact(),
+            drive: crate::wheel_losses::Drive::torque(),
             control_dt: 0.0,
             max_error: super::MAX_ERROR,
             max_speed: super::MAX_SPEED,

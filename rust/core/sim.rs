@@ -527,6 +527,7 @@ pub fn ideal_scenario(
         seed: 0,
         actuator: crate::actuator::Actuator::ideal(),
         sensor: crate::sensor::Sensor::exact(),
+        drive: crate::wheel_losses::Drive::torque(),
         control_dt: 0.0,
         max_error: crate::scenario::MAX_ERROR,
         max_speed: crate::scenario::MAX_SPEED,

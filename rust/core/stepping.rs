@@ -137,6 +137,7 @@ impl OwnedScenario {
                 seed: base.seed,
                 actuator: base.actuator,
                 sensor: base.sensor,
+                drive: base.drive,
                 control_dt: base.control_dt,
                 max_error: base.max_error,
                 max_speed: base.max_speed,

@@ -33,6 +33,7 @@ fn main() {
         params,
         wheel_ground: WheelGround::default_cases(),
         com_dynamics: true,
+        wheel_losses: Default::default(),
     })
     .unwrap();
     let mut exo = Exo::fixed_com(0.15, 0.15, params.mb);

@@ -287,6 +287,7 @@ impl FmwrPlantConfig {
             params: self.robot.to_core()?,
             wheel_ground: self.wheel_ground.to_core()?,
             com_dynamics: self.com_dynamics,
+            wheel_losses: Default::default(),
         })
     }
 }

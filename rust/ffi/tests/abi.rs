@@ -475,6 +475,7 @@ fn plant_step_equals_the_core_and_refuses_infeasible_input() {
         params: RobotParams::default(),
         wheel_ground: WheelGround::default_cases(),
         com_dynamics: true,
+        wheel_losses: Default::default(),
     })
     .unwrap();
     let exo_at = |t: f64| Exo {

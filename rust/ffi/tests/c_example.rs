@@ -42,6 +42,7 @@ fn rust_loop(steps: usize, table1: bool) -> u64 {
         params,
         wheel_ground: WheelGround::default_cases(),
         com_dynamics: true,
+        wheel_losses: Default::default(),
     })
     .unwrap();
     let mut exo = Exo::fixed_com(0.15, 0.15, params.mb);

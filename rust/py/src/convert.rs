@@ -13,6 +13,7 @@ use fmwr_core::sensor::Sensor;
 use fmwr_core::sim::{presets, Scenario};
 use fmwr_core::trajectory::{HeadingRule, Method, Outside, Trajectory, TrajectoryBuf, KNOT_WIDTH};
 use fmwr_core::wheel_ground::WheelGround;
+use fmwr_core::wheel_losses::{Drive, WheelLosses};
 use fmwr_core::{Error, RobotParams};
 use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -253,6 +254,17 @@ pub fn actuator_of(d: &Dict<'_>) -> PyResult<Actuator> {
     fill_all(&mut a, d, Actuator::TABLE, &[])?;
     a.validate().map_err(to_py)?;
     Ok(a)
+}
+
+/// A table the core validates, from a dict of all its fields.
+fn validated_table<T: Fields + Default>(
+    d: &Dict<'_>,
+    validate: fn(&T) -> Result<(), Error>,
+) -> PyResult<T> {
+    let mut t = T::default();
+    fill_all(&mut t, d, T::TABLE, &[])?;
+    validate(&t).map_err(to_py)?;
+    Ok(t)
 }
 
 pub fn sensor_of(d: &Dict<'_>) -> PyResult<Sensor> {
@@ -621,6 +633,14 @@ pub fn scenario_of(d: &Dict<'_>) -> PyResult<OwnedScenario> {
     base.plant.wheel_ground = wheel_ground_of(&sub_dict(d, "wheel_ground", ctx)?)?;
     base.actuator = actuator_of(&sub_dict(d, "actuator", ctx)?)?;
     base.sensor = sensor_of(&sub_dict(d, "sensor", ctx)?)?;
+    // Optional parts (dicts written before they existed have neither): the defaults.
+    if d.contains("wheel_losses")? {
+        base.plant.wheel_losses =
+            validated_table(&sub_dict(d, "wheel_losses", ctx)?, WheelLosses::validate)?;
+    }
+    if d.contains("drive")? {
+        base.drive = validated_table(&sub_dict(d, "drive", ctx)?, Drive::validate)?;
+    }
     let (reference, trajectory) = reference_of(&sub_dict(d, "reference", ctx)?)?;
     base.reference = reference;
     let s = OwnedScenario::from_parts(
@@ -645,6 +665,8 @@ pub fn scenario_dict<'py>(py: Python<'py>, s: &Scenario<'_>) -> PyResult<Bound<'
     d.set_item("wheel_ground", table_dict(py, &s.plant.wheel_ground)?)?;
     d.set_item("actuator", table_dict(py, &s.actuator)?)?;
     d.set_item("sensor", table_dict(py, &s.sensor)?)?;
+    d.set_item("wheel_losses", table_dict(py, &s.plant.wheel_losses)?)?;
+    d.set_item("drive", table_dict(py, &s.drive)?)?;
     match &s.trajectory {
         Some(tr) => d.set_item("reference", trajectory_dict(py, tr)?)?,
         None => d.set_item("reference", reference_dict(py, &s.reference)?)?,

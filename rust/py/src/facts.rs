@@ -144,6 +144,8 @@ pub fn facts<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     names.set_item("when_saturated", WhenSaturated::NAMES.to_vec())?;
     names.set_item("learning", LearningMode::NAMES.to_vec())?;
     names.set_item("w0", InitialWeights::NAMES.to_vec())?;
+    names.set_item("command", fmwr_core::wheel_losses::Command::NAMES.to_vec())?;
+    names.set_item("coast", fmwr_core::wheel_losses::Coast::NAMES.to_vec())?;
     f.set_item("names", names)?;
     f.set_item("trajectory", trajectory_facts(py)?)?;
     f.set_item("conventions", convention_facts(py)?)?;

@@ -1,0 +1,61 @@
+"""Fit fmwr's plant to a robot's drive logs, and check the fit on runs it has not seen
+(docs/identify.md).
+
+::
+
+    import fmwr
+    logs = [fmwr.identify.read_log("run1.csv", columns={...}, units={"length": "in"})]
+    fit = fmwr.identify(logs, fixed={"mb": 12.3})      # a weighed mass
+    print(fit.report())
+    fmwr.identify.save_robot("robot.toml", fit)         # a study `fmwr run` and the tuning accept
+
+Calling the module runs :func:`identify`. Needs SciPy (``pip install 'fmwr[identify]'``).
+"""
+from __future__ import annotations
+
+import sys
+import types
+from typing import Any
+
+from .baselines import KinematicBaseline, LagBaseline
+from .fit import DETERMINED_BELOW, RANK_TOLERANCE, Identification, identify
+from .logs import DriveLog, LogWarning, check_log, read_log
+from .model import DESCRIPTIONS, PARAMETERS, Knowns
+from .output import robot_toml, save_robot
+from .synthetic import MANOEUVRES, TRUTH, synthetic_logs, write_csv
+from .validate import PhysicsPredictor, prediction_errors, validation_table
+
+
+class _CallableModule(types.ModuleType):
+    """This module's class: calling the module runs :func:`identify`."""
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Identification:
+        return identify(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule
+
+__all__ = [
+    "DESCRIPTIONS",
+    "DETERMINED_BELOW",
+    "MANOEUVRES",
+    "PARAMETERS",
+    "RANK_TOLERANCE",
+    "TRUTH",
+    "DriveLog",
+    "Identification",
+    "KinematicBaseline",
+    "Knowns",
+    "LagBaseline",
+    "LogWarning",
+    "PhysicsPredictor",
+    "check_log",
+    "identify",
+    "prediction_errors",
+    "read_log",
+    "robot_toml",
+    "save_robot",
+    "synthetic_logs",
+    "validation_table",
+    "write_csv",
+]

@@ -1,0 +1,284 @@
+"""The fit: SciPy's ``least_squares`` with a robust loss on the simulation error of short
+windows restarted from logged states; uncertainties and identifiability from the
+Jacobian at the solution (docs/identify.md; docs/decisions.md, decisions 81–84).
+"""
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
+
+import numpy as np
+
+from ..params import RobotParams
+from ..scenario import Actuator, Drive, Scenario
+from .logs import DriveLog, as_logs
+from .model import (
+    DESCRIPTIONS,
+    INITIAL,
+    PARAMETERS,
+    TYPICAL,
+    Knowns,
+    Rollouts,
+    bounds,
+    scenario_of,
+    vector,
+    windows_of,
+)
+
+#: A direction of the normalised parameters whose singular value is below this fraction of
+#: the largest is not determined by the logs.
+RANK_TOLERANCE = 1e-3
+#: A parameter is reported as determined when its standard deviation is below this
+#: fraction of ``max(|value|, typical size)``.
+DETERMINED_BELOW = 0.25
+#: Finite-difference step of the Jacobian, in normalised units (fraction of a typical size).
+FD_STEP = 1e-3
+
+
+def _require_scipy() -> Any:
+    try:
+        from scipy import optimize
+    except ImportError:  # pragma: no cover - scipy is in the identify and test extras
+        raise ImportError("fmwr.identify needs SciPy: pip install 'fmwr[identify]'") from None
+    return optimize
+
+
+@dataclass
+class Identification:
+    """What a fit found.
+
+    Attributes:
+        values: every parameter (fitted or fixed), :data:`fmwr.identify.PARAMETERS` names.
+        std: the standard deviation of each fitted parameter (Jacobian at the solution,
+            scaled by the residuals' spread); ``inf`` along an undetermined direction.
+        free: the fitted parameters, in order.
+        fixed: the parameters held at a given value.
+        determined: per fitted parameter, whether the logs determine it (its std below
+            :data:`DETERMINED_BELOW` of its size).
+        unidentified: the parameter combinations the logs do not determine (from the
+            Jacobian's small singular values), as readable strings.
+        singular_values: of the normalised Jacobian, largest first.
+        knowns: what was not fitted.
+        cost, rms, nfev, windows: the final cost, the RMS normalised residual, function
+            evaluations, number of windows.
+        command: what the drive reads (``"voltage"`` or ``"torque"``).
+    """
+
+    values: Dict[str, float]
+    std: Dict[str, float]
+    free: Tuple[str, ...]
+    fixed: Dict[str, float]
+    determined: Dict[str, bool]
+    unidentified: List[str]
+    singular_values: np.ndarray
+    knowns: Knowns
+    cost: float
+    rms: float
+    nfev: int
+    windows: int
+    command: str = "voltage"
+    correlations: Dict[Tuple[str, str], float] = field(default_factory=dict)
+
+    def scenario(self, **changes: Any) -> Scenario:
+        """The identified plant as a scenario for the controllers: the fitted mass, yaw
+        inertia, COM, wheel friction and roller losses; the controllers command torques,
+        so the drive takes torques and the actuator carries the slowest motor's line
+        (docs/decisions.md, decision 85); ``changes`` set other scenario fields."""
+        v = self.values
+        base = scenario_of(v, self.knowns, command="voltage")
+        stall = [v[f"stall_torque_{i}"] for i in range(1, 5)]
+        speed = [v[f"no_load_speed_{i}"] for i in range(1, 5)]
+        drive = Drive(command="torque", voltage=self.knowns.voltage, stall_torque=tuple(stall),
+                      no_load_speed=tuple(speed), coast=base.drive.coast)
+        act = Actuator(stall_torque=float(min(stall)), no_load_speed=float(min(speed)))
+        fields_ = {"drive": drive, "actuator": act, "dt": 1e-3, "duration": 50.0,
+                   "max_error": Scenario().max_error, "max_speed": Scenario().max_speed,
+                   "x0": Scenario().x0, "name": "identified"}
+        fields_.update(changes)
+        return base.replace(**fields_)
+
+    def report(self) -> str:
+        """A plain-text report: each parameter with its uncertainty, and what is not determined."""
+        lines = [f"fit on {self.windows} windows, {self.nfev} evaluations; RMS normalised residual {self.rms:.3g}",
+                 f"{'parameter':<17} {'value':>11} {'std':>10}  status"]
+        for n in PARAMETERS:
+            if n in self.fixed:
+                lines.append(f"{n:<17} {self.values[n]:>11.5g} {'':>10}  fixed")
+            else:
+                s = self.std[n]
+                status = "determined" if self.determined[n] else "NOT determined by these logs"
+                lines.append(f"{n:<17} {self.values[n]:>11.5g} {s:>10.3g}  {status}")
+        if self.unidentified:
+            lines.append("not identifiable from these logs (combinations the Jacobian does not see):")
+            lines += [f"  {u}" for u in self.unidentified]
+        return "\n".join(lines)
+
+
+def _combination(v: np.ndarray, names: Sequence[str]) -> str:
+    big = np.argsort(-np.abs(v))
+    terms = [f"{v[i]:+.2f}·{names[i]}" for i in big if abs(v[i]) > 0.2]
+    text = " ".join(terms)
+    scale_like = {"mb", "Ib", "b_visc", "roller_visc"} | {f"stall_torque_{i}" for i in range(1, 5)}
+    if "mb" in [names[i] for i in big[:3]] and all(names[i] in scale_like for i in big if abs(v[i]) > 0.2):
+        text += "  (mass, inertia and torques scale together: only torque-to-mass ratios are determined; fix mb)"
+    return text
+
+
+def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[RobotParams] = None,
+             fixed: Optional[Mapping[str, float]] = None, priors: Optional[Mapping[str, Tuple[float, float]]] = None,
+             initial: Optional[Mapping[str, float]] = None, window: float = 1.0, stride: float = 0.5,
+             noise: Tuple[float, float, float, float] = (0.005, 0.005, 0.02, 0.04), loss: str = "soft_l1",
+             max_nfev: int = 60, **read: Any) -> Identification:
+    """Fit the plant to drive logs.
+
+    Args:
+        logs: one or more :class:`DriveLog` (or CSV paths, with ``read_log`` keywords in
+            ``read``, e.g. ``columns=...``).
+        knowns: what is not fitted (geometry, rated voltage, coast mode, step); ``params``
+            is a shortcut for ``Knowns(params=params)``.
+        fixed: parameters held at a value (e.g. ``{"mb": 12.3}``, a weighed mass).
+        priors: ``{name: (mean, std)}``: a Gaussian prior added to the residuals.
+        initial: where the fit starts (default :data:`fmwr.identify.model.INITIAL`).
+        window, stride: window length and spacing, s.
+        noise: the residuals' scales: position (m), heading (rad), speed (m/s), yaw rate (rad/s).
+        loss: SciPy's robust loss (``"soft_l1"``, ``"huber"``, ``"cauchy"``, ``"linear"``).
+        max_nfev: most Jacobian evaluations.
+
+    Returns:
+        An :class:`Identification` (``.report()``, ``.scenario()``).
+
+    Raises:
+        ValueError: an unknown parameter name, a fixed value outside its range, logs
+            too short for one window.
+    """
+    optimize = _require_scipy()
+    kn = knowns or Knowns(params=params or RobotParams())
+    lg: List[DriveLog] = as_logs(logs, **read)
+    fixed = dict(fixed or {})
+    priors = dict(priors or {})
+    start = dict(INITIAL, **(initial or {}))
+    rng_bounds = bounds(kn.params)
+    for name, table in (("fixed", fixed), ("priors", priors), ("initial", initial or {})):
+        bad = [k for k in table if k not in PARAMETERS]
+        if bad:
+            raise ValueError(f"unknown parameter(s) {bad} in {name}; valid: {', '.join(PARAMETERS)}")
+    for k, v in fixed.items():
+        lo, hi = rng_bounds[k]
+        if not (np.isfinite(v) and lo <= v <= hi):
+            raise ValueError(f"fixed[{k!r}] must be in [{lo}, {hi}] ({DESCRIPTIONS[k]}) (got {v!r})")
+        start[k] = float(v)
+    for k, (mu, sd) in priors.items():
+        if not (np.isfinite(mu) and np.isfinite(sd) and sd > 0):
+            raise ValueError(f"priors[{k!r}] must be (mean, std) with std > 0 (got {(mu, sd)!r})")
+    free = tuple(n for n in PARAMETERS if n not in fixed)
+    fi = np.array([PARAMETERS.index(n) for n in free])
+    scale = np.array([max(abs(start[n]), TYPICAL[n]) for n in free])
+    lo = np.array([rng_bounds[n][0] for n in free]) / scale
+    hi = np.array([rng_bounds[n][1] for n in free]) / scale
+    base = vector(start)
+    theta0 = np.clip(base[fi] / scale, lo, hi)
+
+    wins = windows_of(lg, window, stride)
+    ro = Rollouts(lg, wins, kn)
+    weights = np.array([1 / noise[0], 1 / noise[0], 1 / noise[1], 1 / noise[2], 1 / noise[2], 1 / noise[3]])
+    has_vel = [lg[w.log].velocity is not None for w in wins]
+    targets = [np.concatenate([lg[w.log].pose[w.i0 + 1: w.i1 + 1], lg[w.log].velocity_or_differentiated()[w.i0 + 1: w.i1 + 1]], axis=1)
+               for w in wins]
+
+    def full(theta: np.ndarray) -> np.ndarray:
+        v = base.copy()
+        v[fi] = theta * scale
+        return v
+
+    def residuals_of(states: np.ndarray, failed: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        preds = ro.predict(states, rows)
+        out = []
+        for j, w in enumerate(rows):
+            e = (preds[j] - targets[int(w)]) * weights
+            if not has_vel[int(w)]:
+                e = e[:, :3]
+            if failed[j]:
+                e = np.full(e.shape, 1e3)
+            out.append(np.nan_to_num(e, nan=1e3).ravel())
+        return np.concatenate(out)
+
+    def prior_res(theta: np.ndarray) -> np.ndarray:
+        v = full(theta)
+        return np.array([(v[PARAMETERS.index(k)] - mu) / sd for k, (mu, sd) in priors.items()])
+
+    n_w = len(wins)
+    rows_all = np.arange(n_w)
+
+    def fun(theta: np.ndarray) -> np.ndarray:
+        states, failed = ro.run(full(theta), rows_all)
+        return np.concatenate([residuals_of(states, failed, rows_all), prior_res(theta)])
+
+    def jac(theta: np.ndarray) -> np.ndarray:
+        # Every window under the centre and under each perturbed parameter: one batch.
+        P = len(free)
+        thetas = np.repeat(theta[None, :], P + 1, axis=0)
+        h = np.full(P, FD_STEP)
+        # a step that would leave the bounds goes the other way
+        h = np.where(theta + h > hi, -h, h)
+        thetas[1:][np.arange(P), np.arange(P)] += h
+        if "delay" in free:
+            # the delay acts through the command's interpolation on the simulation grid: step a tenth of it
+            j = free.index("delay")
+            hd = 0.1 * kn.dt / scale[j] * np.sign(h[j])
+            thetas[1 + j, j] = theta[j] + hd
+            h[j] = hd
+        vals = np.stack([full(t) for t in thetas])
+        rows = np.tile(rows_all, P + 1)
+        states, failed = ro.run(np.repeat(vals, n_w, axis=0), rows)
+        r = []
+        for p in range(P + 1):
+            sl = slice(p * n_w, (p + 1) * n_w)
+            r.append(np.concatenate([residuals_of(states[:, sl], failed[sl], rows_all), prior_res(thetas[p])]))
+        J = np.stack([(r[p + 1] - r[0]) / h[p] for p in range(P)], axis=1)
+        return J
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        res = optimize.least_squares(fun, theta0, jac=jac, bounds=(lo, hi), loss=loss, f_scale=2.0,
+                                     max_nfev=max_nfev, x_scale=1.0)
+    theta = res.x
+    J = jac(theta)
+    m, P = J.shape
+    r = res.fun
+    dof = max(m - P, 1)
+    s2 = float(np.sum(r**2) / dof)
+    U, S, Vt = np.linalg.svd(J, full_matrices=False)
+    tol = RANK_TOLERANCE * S[0]
+    finite = S > tol
+    # Covariance of the normalised parameters over the determined directions; a parameter
+    # with a share in an undetermined direction has infinite variance.
+    cov = (Vt[finite].T * (1.0 / S[finite] ** 2)) @ Vt[finite] * s2
+    var = np.diag(cov).copy()
+    if (~finite).any():
+        var[np.any(np.abs(Vt[~finite]) > 0.05, axis=0)] = np.inf
+    std_theta = np.sqrt(var)
+    v = full(theta)
+    values = {n: float(x) for n, x in zip(PARAMETERS, v)}
+    std = {n: float(std_theta[i] * scale[i]) for i, n in enumerate(free)}
+    determined = {n: bool(std[n] < DETERMINED_BELOW * max(abs(values[n]), TYPICAL[n])) for n in free}
+    unident = [_combination(Vt[k], free) for k in range(P) if S[k] <= tol]
+    # A parameter that is not determined but not in a rank-deficient direction: say what it trades with.
+    d = np.sqrt(np.maximum(np.diag(cov), 1e-300))
+    corr = cov / np.outer(d, d)
+    correlations: Dict[Tuple[str, str], float] = {}
+    for i, n in enumerate(free):
+        for j in range(i + 1, P):
+            if abs(corr[i, j]) > 0.95:
+                correlations[(n, free[j])] = float(corr[i, j])
+    for i, n in enumerate(free):
+        if not determined[n] and not any(n in u for u in unident):
+            partners = [b if a == n else a for (a, b), c in correlations.items() if n in (a, b)]
+            unident.append(f"{n}: std {std[n]:.3g} ({DESCRIPTIONS[n]})" + (f"; trades off against {', '.join(partners)}" if partners else ""))
+    return Identification(values=values, std=std, free=free, fixed={k: float(x) for k, x in fixed.items()},
+                          determined=determined, unidentified=unident, singular_values=S, knowns=kn,
+                          cost=float(res.cost), rms=float(np.sqrt(np.mean(r**2))), nfev=int(res.nfev),
+                          windows=n_w, command=ro.command, correlations=correlations)
+
+
+__all__ = ["DETERMINED_BELOW", "RANK_TOLERANCE", "Identification", "identify"]

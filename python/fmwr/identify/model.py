@@ -1,0 +1,269 @@
+"""The plant model a fit adjusts: its parameters, and many short open-loop rollouts of it
+from logged states, simulated in the Rust core in one batch (:class:`fmwr.BatchPlant`'s
+engine: one call per step for every window and every parameter set at once).
+"""
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
+
+import numpy as np
+
+from .. import _fmwr
+from ..params import RobotParams
+from ..profiles import Constant
+from ..scenario import Actuator, Drive, Scenario, WheelGround, WheelLosses
+from .logs import DriveLog
+
+#: The parameters a fit can adjust, in vector order.
+PARAMETERS: Tuple[str, ...] = (
+    "mb", "Ib", "cx", "cy",
+    "stall_torque_1", "stall_torque_2", "stall_torque_3", "stall_torque_4",
+    "no_load_speed_1", "no_load_speed_2", "no_load_speed_3", "no_load_speed_4",
+    "b_visc", "mu_roll", "roller_visc", "roller_mu", "delay",
+)
+#: What each parameter is, with its unit (for reports).
+DESCRIPTIONS: Dict[str, str] = {
+    "mb": "body mass, kg", "Ib": "body yaw inertia about the COM, kg·m²",
+    "cx": "COM x in the body frame, m", "cy": "COM y in the body frame, m",
+    **{f"stall_torque_{i}": f"stall torque of motor {i} at the wheel (rated voltage), N·m" for i in range(1, 5)},
+    **{f"no_load_speed_{i}": f"no-load wheel speed of motor {i} (rated voltage), rad/s" for i in range(1, 5)},
+    "b_visc": "viscous wheel friction, N·m·s/rad", "mu_roll": "Coulomb (rolling) wheel friction coefficient",
+    "roller_visc": "viscous roller loss, N·s/m", "roller_mu": "Coulomb roller loss coefficient",
+    "delay": "command delay, s",
+}
+#: A typical size of each parameter: the scale of the fit's normalised variables, and what
+#: an uncertainty is compared with when the value itself is near zero.
+TYPICAL: Dict[str, float] = {
+    "mb": 10.0, "Ib": 0.5, "cx": 0.05, "cy": 0.05,
+    **{f"stall_torque_{i}": 2.0 for i in range(1, 5)},
+    **{f"no_load_speed_{i}": 25.0 for i in range(1, 5)},
+    "b_visc": 0.005, "mu_roll": 0.02, "roller_visc": 1.0, "roller_mu": 0.02, "delay": 0.05,
+}
+#: Where the fit starts unless told otherwise.
+INITIAL: Dict[str, float] = {
+    "mb": 10.0, "Ib": 0.4, "cx": 0.0, "cy": 0.0,
+    **{f"stall_torque_{i}": 1.5 for i in range(1, 5)},
+    **{f"no_load_speed_{i}": 20.0 for i in range(1, 5)},
+    "b_visc": 0.002, "mu_roll": 0.01, "roller_visc": 0.5, "roller_mu": 0.01, "delay": 0.02,
+}
+
+
+def bounds(params: RobotParams) -> Dict[str, Tuple[float, float]]:
+    """The physical range of each parameter (the COM inside 90 % of the footprint)."""
+    b: Dict[str, Tuple[float, float]] = {
+        "mb": (0.2, 500.0), "Ib": (1e-3, 100.0),
+        "cx": (-0.9 * params.a, 0.9 * params.a), "cy": (-0.9 * params.b, 0.9 * params.b),
+        "b_visc": (0.0, 1.0), "mu_roll": (0.0, 0.5), "roller_visc": (0.0, 100.0), "roller_mu": (0.0, 0.5),
+        "delay": (0.0, 0.3),
+    }
+    for i in range(1, 5):
+        b[f"stall_torque_{i}"] = (0.01, 1e3)
+        b[f"no_load_speed_{i}"] = (0.5, 1e3)
+    return b
+
+
+@dataclass(frozen=True)
+class Knowns:
+    """What the fit does not adjust: the geometry and wheels, the drive's rated voltage and
+    coast mode, the friction smoothing speeds, the simulation step.
+
+    Attributes:
+        params: geometry ``a, b, r``, wheel mass and inertia (``mb``, ``Ib`` are fitted).
+        voltage: rated motor voltage, V (what duty 1 is without a battery column).
+        coast: what the motors do at zero command (``"shorted"``, ``"floating"``, ``"braking"``).
+        omega_s: smoothing wheel speed of the Coulomb wheel friction, rad/s.
+        roller_speed_s: smoothing speed of the Coulomb roller loss, m/s.
+        dt: simulation step, s.
+    """
+
+    params: RobotParams = field(default_factory=RobotParams)
+    voltage: float = 12.0
+    coast: str = "shorted"
+    omega_s: float = 0.5
+    roller_speed_s: float = 0.02
+    dt: float = 0.005
+
+
+def scenario_of(values: Mapping[str, float], knowns: Knowns, *, command: str = "voltage", duration: float = 1.0,
+                x0: Sequence[float] = (0.0,) * 6) -> Scenario:
+    """The fmwr scenario of a parameter set: the plant a fit simulates (no slip, a fixed
+    COM, no noise), with runaway bounds out of the way (a log goes where it goes)."""
+    p = knowns.params
+    params = RobotParams(**{**p.to_dict(), "mb": float(values["mb"]), "Ib": float(values["Ib"])})
+    return Scenario(
+        params=params,
+        x0=tuple(float(v) for v in x0),
+        com_x=Constant(float(values["cx"])), com_y=Constant(float(values["cy"])),
+        payload=Constant(0.0), slip=Constant(0.0),
+        wheel_ground=WheelGround(slip=False, mu_roll=float(values["mu_roll"]), omega_s=knowns.omega_s,
+                                 b_visc=float(values["b_visc"])),
+        wheel_losses=WheelLosses(roller_visc=float(values["roller_visc"]), roller_mu=float(values["roller_mu"]),
+                                 roller_speed_s=knowns.roller_speed_s),
+        drive=Drive(command=command, voltage=knowns.voltage,
+                    stall_torque=tuple(float(values[f"stall_torque_{i}"]) for i in range(1, 5)),
+                    no_load_speed=tuple(float(values[f"no_load_speed_{i}"]) for i in range(1, 5)),
+                    coast=knowns.coast),
+        actuator=Actuator(), noise_std=0.0, duration=max(duration, knowns.dt), dt=knowns.dt,
+        max_error=1e5, max_speed=1e3, name="identified",
+    )
+
+
+def command_volts(log: DriveLog, knowns: Knowns) -> Tuple[np.ndarray, str]:
+    """The log's wheel commands as the drive reads them: ``(volts (n, 4), "voltage")`` for
+    a duty log (times the battery voltage, else the rated one) or a voltage log;
+    ``(torques, "torque")`` for a torque log."""
+    if log.command_kind == "torque":
+        return log.command, "torque"
+    if log.command_kind == "voltage":
+        return log.command, "voltage"
+    vb = log.battery if log.battery is not None else np.full(len(log), knowns.voltage)
+    return np.clip(log.command, -1.0, 1.0) * vb[:, None], "voltage"
+
+
+@dataclass(frozen=True)
+class Window:
+    """A stretch of one log that a rollout covers: samples ``i0`` (its start, a logged
+    state) to ``i1`` (inclusive)."""
+
+    log: int
+    i0: int
+    i1: int
+
+
+def windows_of(logs: Sequence[DriveLog], length: float, stride: float) -> List[Window]:
+    """Windows of about ``length`` s starting every ``stride`` s, inside each log and not
+    across its gaps."""
+    out: List[Window] = []
+    for k, log in enumerate(logs):
+        t = log.t
+        cuts = [0, *[g + 1 for g in log.gaps], len(log)]
+        for a, b in zip(cuts[:-1], cuts[1:]):
+            start = t[a]
+            while True:
+                i0 = int(np.searchsorted(t[a:b], start)) + a
+                i1 = int(np.searchsorted(t[a:b], t[i0] + length, side="right")) + a - 1
+                if i0 >= b - 1 or t[i0] + 0.75 * length > t[b - 1]:
+                    break
+                if i1 > i0:
+                    out.append(Window(k, i0, i1))
+                start = t[i0] + stride
+    return out
+
+
+def held_integral(tq: np.ndarray, t: np.ndarray, cmd: np.ndarray) -> np.ndarray:
+    """``∫ c`` from ``t[0]`` to each time of ``tq`` of the commands ``cmd`` (``(n, 4)``) held
+    from each sample ``t[i]`` until the next (the first held before, the last after)."""
+    c0 = np.concatenate([np.zeros((1, cmd.shape[1])), np.cumsum(cmd[:-1] * np.diff(t)[:, None], axis=0)])
+    i = np.clip(np.searchsorted(t, tq, side="right") - 1, 0, len(t) - 1)
+    return c0[i] + cmd[i] * (tq - t[i])[..., None]  # type: ignore[no-any-return]
+
+
+def held_average(t0: float, steps: int, dt: float, delay: float, t: np.ndarray, cmd: np.ndarray) -> np.ndarray:
+    """The held commands, ``delay`` late, averaged over each step ``[t0 + k dt, t0 + (k+1) dt]``:
+    ``(steps, 4)``. The average (not the value at the step's start) makes a rollout
+    continuous in the delay, so the fit can differentiate by it."""
+    edges = t0 + np.arange(steps + 1) * dt - delay
+    return np.diff(held_integral(edges, t, cmd), axis=0) / dt  # type: ignore[no-any-return]
+
+
+class Rollouts:
+    """Open-loop rollouts of windows under many parameter sets, in one batch.
+
+    Args:
+        logs: the logs the windows are in.
+        windows: the windows.
+        knowns: what is not fitted.
+    """
+
+    def __init__(self, logs: Sequence[DriveLog], windows: Sequence[Window], knowns: Knowns) -> None:
+        if not windows:
+            raise ValueError("no window fits in the logs: they are shorter than the fit's window length")
+        self.logs = list(logs)
+        self.windows = list(windows)
+        self.knowns = knowns
+        cmds = [command_volts(log, knowns) for log in self.logs]
+        kinds = {k for _, k in cmds}
+        if len(kinds) != 1:
+            raise ValueError(f"the logs mix command kinds {sorted(kinds)}: fit logs of one kind together")
+        self.command = kinds.pop()
+        self.cmd = [c for c, _ in cmds]
+        self.x0 = np.array([np.concatenate([self.logs[w.log].pose[w.i0], self.logs[w.log].velocity_or_differentiated()[w.i0]])
+                            for w in self.windows])
+        self.t0 = np.array([self.logs[w.log].t[w.i0] for w in self.windows])
+        self.span = np.array([self.logs[w.log].t[w.i1] - self.logs[w.log].t[w.i0] for w in self.windows])
+        self.steps = int(np.ceil(self.span.max() / knowns.dt)) + 1
+        self._base = scenario_of(INITIAL, knowns, command=self.command, duration=self.steps * knowns.dt).to_dict()
+
+    def _dicts(self, values: np.ndarray, win: np.ndarray) -> List[Dict[str, Any]]:
+        out = []
+        names = PARAMETERS
+        for row, w in zip(values, win):
+            v = dict(zip(names, row))
+            d = copy.copy(self._base)
+            d["params"] = {**d["params"], "mb": v["mb"], "Ib": v["Ib"]}
+            d["mass"] = {"kind": "constant", "value": v["mb"]}
+            d["com_x"] = {"kind": "constant", "value": v["cx"]}
+            d["com_y"] = {"kind": "constant", "value": v["cy"]}
+            d["wheel_ground"] = {**d["wheel_ground"], "b_visc": v["b_visc"], "mu_roll": v["mu_roll"]}
+            d["wheel_losses"] = {**d["wheel_losses"], "roller_visc": v["roller_visc"], "roller_mu": v["roller_mu"]}
+            d["drive"] = {**d["drive"], "stall_torque": [v[f"stall_torque_{i}"] for i in range(1, 5)],
+                          "no_load_speed": [v[f"no_load_speed_{i}"] for i in range(1, 5)]}
+            d["x0"] = self.x0[w].tolist()
+            out.append(d)
+        return out
+
+    def run(self, values: np.ndarray, win: Optional[np.ndarray] = None) -> Tuple[np.ndarray, np.ndarray]:
+        """Simulate robot ``j`` = window ``win[j]`` (default: every window once) under the
+        parameter row ``values[j]`` (``(R, len(PARAMETERS))``, or one row for all).
+
+        Returns:
+            ``(states, failed)``: ``(steps + 1, R, 6)`` states on the grid ``t0 + k dt``
+            and ``(R,)`` True where a rollout diverged (its states are then NaN from there).
+        """
+        win = np.arange(len(self.windows)) if win is None else np.asarray(win)
+        vals = np.asarray(values, dtype=np.float64)
+        if vals.ndim == 1:
+            vals = np.broadcast_to(vals, (len(win), vals.shape[0]))
+        dt = self.knowns.dt
+        delay = vals[:, PARAMETERS.index("delay")]
+        tau = np.empty((self.steps, len(win), 4))
+        for j, w in enumerate(win):
+            wd = self.windows[int(w)]
+            tau[:, j] = held_average(self.t0[w], self.steps, dt, delay[j], self.logs[wd.log].t, self.cmd[wd.log])
+        plant = _fmwr.BatchPlant(self._dicts(vals, win), [0] * len(win), None)
+        states = np.full((self.steps + 1, len(win), 6), np.nan)
+        states[0] = self.x0[win]
+        failed = np.zeros(len(win), dtype=bool)
+        for s in range(self.steps):
+            x, failures = plant.step(np.ascontiguousarray(tau[s]), None)
+            states[s + 1] = x
+            for f in failures:
+                failed[f[0]] = True
+            if failures:
+                states[s + 1, failed] = np.nan
+        return states, failed
+
+    def predict(self, states: np.ndarray, win: Optional[np.ndarray] = None) -> List[np.ndarray]:
+        """Each rollout's states at its window's log samples after the start: a list of
+        ``(n_w, 6)`` arrays (linear interpolation on the simulation grid)."""
+        win = np.arange(len(self.windows)) if win is None else np.asarray(win)
+        out = []
+        for j, w in enumerate(win):
+            wd = self.windows[int(w)]
+            log = self.logs[wd.log]
+            s = (log.t[wd.i0 + 1: wd.i1 + 1] - self.t0[w]) / self.knowns.dt
+            lo = np.minimum(np.floor(s).astype(int), self.steps - 1)
+            a = (s - lo)[:, None]
+            out.append(states[lo, j] * (1 - a) + states[lo + 1, j] * a)
+        return out
+
+
+def vector(values: Mapping[str, float]) -> np.ndarray:
+    """A parameter dict as a vector in :data:`PARAMETERS` order."""
+    return np.array([float(values[n]) for n in PARAMETERS])
+
+
+__all__ = ["DESCRIPTIONS", "INITIAL", "PARAMETERS", "TYPICAL", "Knowns", "Rollouts", "Window", "bounds",
+           "command_volts", "scenario_of", "vector", "windows_of"]
