@@ -23,7 +23,7 @@ from .logs import DriveLog, LogWarning, check_log, read_log
 from .model import DESCRIPTIONS, PARAMETERS, Knowns
 from .output import robot_toml, save_robot
 from .synthetic import MANOEUVRES, TRUTH, synthetic_logs, write_csv
-from .validate import PhysicsPredictor, prediction_errors, validation_table
+from .validate import PhysicsPredictor, compare_models, prediction_errors, validation_table
 
 
 class _CallableModule(types.ModuleType):
@@ -50,6 +50,7 @@ __all__ = [
     "LogWarning",
     "PhysicsPredictor",
     "check_log",
+    "compare_models",
     "identify",
     "prediction_errors",
     "read_log",
