@@ -241,7 +241,7 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         res = optimize.least_squares(fun, theta0, jac=jac, bounds=(lo, hi), loss=loss, f_scale=2.0,
-                                     max_nfev=max_nfev, x_scale=1.0)
+                                     max_nfev=max_nfev, x_scale=1.0, ftol=1e-5, xtol=1e-5)
     theta = res.x
     J = jac(theta)
     m, P = J.shape

@@ -31,8 +31,10 @@ GAP_FACTOR = 5.0
 #: A stuck sensor: this many samples in a row with the same value while the robot is driven.
 STUCK_RUN = 8
 #: A velocity column contradicts the pose when its RMS difference from the differentiated
-#: pose exceeds this fraction of their RMS.
+#: pose exceeds this fraction of the motion's RMS speed (translation) or yaw rate.
 VELOCITY_MISMATCH = 0.5
+#: The least motion scale of that comparison: m/s, rad/s.
+VELOCITY_FLOOR = (0.05, 0.1)
 
 
 class LogWarning(UserWarning):
@@ -251,13 +253,16 @@ def check_log(log: DriveLog, source_columns: Optional[Mapping[str, Any]] = None)
                           LogWarning, stacklevel=3)
     if log.velocity is not None:
         diff = np.stack([np.gradient(log.pose[:, j], log.t) for j in range(3)], axis=1)
+        # Compared on the scale of the motion (translation together, yaw apart, each with a
+        # floor), so a channel that only carries noise does not trip it.
+        trans = max(float(np.sqrt(np.mean(np.sum(diff[:, :2] ** 2, axis=1)))), VELOCITY_FLOOR[0])
+        yaw = max(float(np.sqrt(np.mean(diff[:, 2] ** 2))), VELOCITY_FLOOR[1])
         for j, key in enumerate(("vx", "vy", "omega")):
-            a, b = log.velocity[:, j], diff[:, j]
-            scale = np.sqrt(np.mean(a**2) + np.mean(b**2)) + 1e-9
-            mismatch = float(np.sqrt(np.mean((a - b) ** 2)) / scale)
+            scale = trans if j < 2 else yaw
+            mismatch = float(np.sqrt(np.mean((log.velocity[:, j] - diff[:, j]) ** 2)) / scale)
             if mismatch > VELOCITY_MISMATCH:
                 warnings.warn(f"{log.name}: velocity column {names.get(key, key)!r} contradicts the differentiated pose "
-                              f"(RMS difference {mismatch:.2f} of their RMS): check its units, sign and frame "
+                              f"(RMS difference {mismatch:.2f} of the motion's RMS): check its units, sign and frame "
                               "(velocity_frame='body' or 'inertial')", LogWarning, stacklevel=3)
     if log.command_kind == "duty" and log.battery is None:
         warnings.warn(f"{log.name}: a duty log without battery voltage: the fit assumes the rated voltage throughout",

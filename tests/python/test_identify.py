@@ -1,0 +1,205 @@
+"""fmwr.identify: the log reader and its refusals, the fit on synthetic logs (recovery
+within stated tolerances, identifiability reported), validation against the baselines,
+the robot as TOML and the command line."""
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import fmwr
+from fmwr.identify import TRUTH, LogWarning, read_log, synthetic_logs, write_csv
+
+pytest.importorskip("scipy")
+
+# Recovery tolerances (relative) on 3 synthetic manoeuvres of 6 s at 10 Hz with 2 mm / 2 mrad
+# odometry noise, the mass weighed: what docs/identify.md states.
+TOLERANCE = {"Ib": 0.10, "stall_torque": 0.06, "roller_visc": 0.15, "delay": 0.15, "mu_roll": 0.25, "roller_mu": 0.25}
+
+
+@pytest.fixture(scope="module")
+def train():
+    return synthetic_logs(("straight", "sideways", "spin"), seed=0)
+
+
+@pytest.fixture(scope="module")
+def fit_weighed(train):
+    return fmwr.identify(train, fixed={"mb": TRUTH["mb"]}, stride=1.0)
+
+
+def test_recovers_every_identifiable_parameter(fit_weighed):
+    fit = fit_weighed
+    for name, tol in TOLERANCE.items():
+        names = [f"{name}_{i}" for i in range(1, 5)] if name == "stall_torque" else [name]
+        for n in names:
+            assert fit.determined[n], n
+            assert fit.values[n] == pytest.approx(TRUTH[n], rel=tol), n
+    # the COM within 1 cm
+    assert abs(fit.values["cx"] - TRUTH["cx"]) < 0.01 and abs(fit.values["cy"] - TRUTH["cy"]) < 0.01
+    # back-EMF slope and viscous friction act alike (τs/ω0 + b per wheel): the fit says so,
+    # and their sum is what it determines
+    assert not fit.determined["b_visc"]
+    assert any("b_visc" in u for u in fit.unidentified)
+    for i in range(1, 5):
+        want = TRUTH[f"stall_torque_{i}"] / TRUTH[f"no_load_speed_{i}"] + TRUTH["b_visc"]
+        got = fit.values[f"stall_torque_{i}"] / fit.values[f"no_load_speed_{i}"] + fit.values["b_visc"]
+        assert got == pytest.approx(want, rel=0.08)
+    assert "NOT determined" in fit.report()
+
+
+def test_without_a_known_mass_only_ratios_are_determined(train):
+    fit = fmwr.identify(train, fixed={"b_visc": TRUTH["b_visc"]}, stride=1.0)
+    assert not fit.determined["mb"] and not fit.determined["stall_torque_1"]
+    scale = [u for u in fit.unidentified if "torque-to-mass" in u]
+    assert scale, fit.unidentified
+    # the ratio is still right
+    got = fit.values["stall_torque_1"] / fit.values["mb"]
+    assert got == pytest.approx(TRUTH["stall_torque_1"] / TRUTH["mb"], rel=0.1)
+    assert fit.determined["delay"] and fit.values["delay"] == pytest.approx(TRUTH["delay"], rel=0.2)
+
+
+def test_physics_beats_both_baselines_on_held_out_manoeuvres(fit_weighed, train):
+    test = synthetic_logs(("diagonal", "combined"), seed=1, duration=4.0)
+    rows = fmwr.identify.compare_models(fit_weighed, train, test, horizons=(1.0,))
+    by = {(r["log"], r["model"]): r for r in rows}
+    for log in ("diagonal", "combined"):
+        phys = by[(log, "physics (fmwr)")]["position"]
+        assert phys < by[(log, "first-order lag")]["position"]
+        assert phys < by[(log, "kinematic")]["position"]
+    assert "| diagonal | 1 s ahead | physics (fmwr) |" in fmwr.identify.validation_table(rows)
+
+
+def test_robot_toml_runs(fit_weighed, tmp_path):
+    p = fmwr.identify.save_robot(tmp_path / "robot.toml", fit_weighed)
+    scn, ctrl, _ = fmwr.load_study(p)
+    assert scn.params.mb == TRUTH["mb"] and scn.params.Ib == pytest.approx(fit_weighed.values["Ib"])
+    assert scn.wheel_losses.roller_visc == pytest.approx(fit_weighed.values["roller_visc"])
+    assert scn.drive.command == "torque"  # the controllers command torques
+    res = fmwr.simulate(scn.replace(duration=0.5), ctrl)
+    assert np.all(np.isfinite(res.x))
+
+
+# ---------------------------------------------------------------------------
+# the reader
+
+
+def _csv(tmp_path, log, **kw):
+    path = tmp_path / "log.csv"
+    cols = write_csv(log, path, **kw)
+    return path, cols
+
+
+def test_csv_in_other_units_and_wheel_order_reads_back(tmp_path, train):
+    log = train[2]
+    path, cols = _csv(tmp_path, log, length="in", angle="deg", time="ms")
+    back = read_log(path, cols, units={"length": "in", "angle": "deg", "time": "ms"})
+    np.testing.assert_allclose(back.t, log.t, atol=1e-12)
+    np.testing.assert_allclose(back.pose, log.pose, atol=1e-9)
+    np.testing.assert_allclose(back.command, log.command, atol=1e-12)
+    np.testing.assert_allclose(back.velocity, log.velocity, atol=1e-9)
+    # a pandas DataFrame reads alike
+    pd = pytest.importorskip("pandas")
+    df = pd.read_csv(path)
+    back2 = read_log(df, cols, units={"length": "in", "angle": "deg", "time": "ms"})
+    np.testing.assert_allclose(back2.command, log.command, atol=1e-12)
+
+
+def _table(log):
+    t = log.t.copy()
+    cols = {"t": t, "x": log.pose[:, 0].copy(), "y": log.pose[:, 1].copy(), "phi": log.pose[:, 2].copy()}
+    w = fmwr.conventions.wheels_to_ros(log.command)
+    for i, n in enumerate(("fl", "fr", "rl", "rr")):
+        cols[n] = w[:, i].copy()
+    return cols
+
+
+MAP = {"t": "t", "x": "x", "y": "y", "phi": "phi", "wheels": ["fl", "fr", "rl", "rr"]}
+
+
+@pytest.mark.parametrize(("change", "words"), [
+    (lambda c: c.update(t=c["t"][::-1].copy()), "not sorted"),
+    (lambda c: c["x"].__setitem__(5, np.nan), "NaN"),
+    (lambda c: c.pop("y"), "no column 'y'"),
+    (lambda c: [c[k].__setitem__(slice(None), 0.0) for k in ("x", "y", "phi")], "never changes"),
+    (lambda c: [c[k].__setitem__(slice(None), 0.0) for k in ("fl", "fr", "rl", "rr")], "never non-zero"),
+    (lambda c: c["t"].__setitem__(3, c["t"][2]), "repeats"),
+])
+def test_bad_logs_are_refused(train, change, words):
+    cols = _table(train[0])
+    change(cols)
+    with pytest.raises(ValueError, match=words):
+        read_log(cols, MAP)
+
+
+def test_bad_mapping_and_units_are_refused(train):
+    cols = _table(train[0])
+    with pytest.raises(ValueError, match="columns must name the 'wheels'"):
+        read_log(cols, {k: v for k, v in MAP.items() if k != "wheels"})
+    with pytest.raises(ValueError, match=r"units\['length'\]"):
+        read_log(cols, MAP, units={"length": "furlong"})
+    with pytest.raises(ValueError, match="command must be one of"):
+        read_log(cols, MAP, command="current")
+
+
+def test_implausible_logs_warn(train):
+    log = train[0]
+    # a gap
+    cols = _table(log)
+    cols["t"][30:] += 2.0
+    with pytest.warns(LogWarning, match="gap"):
+        gapped = read_log(cols, MAP)
+    assert gapped.gaps == (29,)
+    # a stuck x while driven
+    cols = _table(log)
+    cols["x"][10:25] = cols["x"][10]
+    with pytest.warns(LogWarning, match="stuck sensor"):
+        read_log(cols, MAP)
+    # a velocity in the wrong unit (cm/s read as m/s)
+    cols = _table(log)
+    tw = fmwr.conventions.body_twist(np.concatenate([log.pose, log.velocity], axis=1))
+    cols.update(vx=tw[:, 0] * 100, vy=tw[:, 1] * 100, omega=tw[:, 2])
+    with pytest.warns(LogWarning, match="contradicts the differentiated pose"):
+        read_log(cols, {**MAP, "vx": "vx", "vy": "vy", "omega": "omega"})
+    # the right unit: no velocity warning
+    cols.update(vx=tw[:, 0], vy=tw[:, 1])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", LogWarning)
+        try:
+            read_log(cols, {**MAP, "vx": "vx", "vy": "vy", "omega": "omega"}, command="voltage")
+        except LogWarning as w:  # pragma: no cover - the failure message
+            pytest.fail(f"unexpected warning: {w}")
+
+
+def test_fit_arguments_are_checked(train):
+    with pytest.raises(ValueError, match="unknown parameter"):
+        fmwr.identify(train, fixed={"mass": 12.0})
+    with pytest.raises(ValueError, match=r"fixed\['mb'\] must be in"):
+        fmwr.identify(train, fixed={"mb": -1.0})
+    short = [fmwr.identify.DriveLog(t=train[0].t[:4], pose=train[0].pose[:4], command=train[0].command[:4])]
+    with pytest.raises(ValueError, match="no window"):
+        fmwr.identify(short, window=1.0)
+
+
+def test_cli_identify(tmp_path, train, capsys):
+    from fmwr.cli import main
+
+    paths = []
+    for log in train:
+        p = tmp_path / f"{log.name}.csv"
+        cols = write_csv(log, p, length="mm", angle="deg", time="ms")
+        paths.append(str(p))
+    spec = ",".join(f"{k}={v}" for k, v in cols.items() if k != "wheels")
+    out = tmp_path / "robot.toml"
+    rc = main(["identify", *paths, "--columns", spec, "--wheels", ",".join(cols["wheels"]),
+               "--units", "length=mm,angle=deg,time=ms", "--fix", "mb=12", "--max-nfev", "3",
+               "--window", "1.0", "--out", str(out)])
+    text = capsys.readouterr().out
+    assert rc == 0, text
+    assert "stall_torque_1" in text and "fixed" in text
+    scn, _, _ = fmwr.load_study(out)
+    assert scn.params.mb == 12.0
+    # a bad column is a usage error naming it
+    rc = main(["identify", paths[0], "--columns", "t=nope,x=odom_x,y=odom_y,phi=yaw", "--wheels", ",".join(cols["wheels"])])
+    assert rc == 2
+    assert "no column 'nope'" in capsys.readouterr().err
