@@ -41,7 +41,10 @@ def main() -> None:
     for n in fit.free:
         v, s = fit.values[n], fit.std[n]
         print(f"| {n} | {TRUTH[n]:.4g} | {v:.4g} | {s:.2g} | {100 * (v - TRUTH[n]) / max(abs(TRUTH[n]), 1e-9):+.1f} % |")
-    rows = compare_models(fit, train, test)
+    # the plain model: a DC motor per wheel and the rigid body, no roller losses
+    plain = identify(train, fixed={"mb": TRUTH["mb"], "roller_visc": 0.0, "roller_mu": 0.0})
+    print(f"\nplain model (no roller losses): RMS normalised residual {plain.rms:.3g} (full model {fit.rms:.3g})")
+    rows = compare_models(fit, train, test, others={"physics without roller losses": plain})
     print()
     print(validation_table(rows))
     if args.out:

@@ -422,7 +422,11 @@ def cmd_identify(args: argparse.Namespace) -> int:
     logs = [read_log(p, columns, units=_pairs(args.units or "", "--units"), wheel_order=order,
                      wheel_sign=args.wheel_sign, command=args.command, velocity_frame=args.velocity_frame)
             for p in args.logs]
-    params = RobotParams(**{k: float(v) for k, v in _pairs(args.geometry or "", "--geometry").items()})
+    geometry: Dict[str, Any] = {k: float(v) for k, v in _pairs(args.geometry or "", "--geometry").items()}
+    try:
+        params = RobotParams(**geometry)
+    except TypeError:
+        raise CLIError(f"--geometry: unknown field(s) among {sorted(geometry)}; valid: a, b, r, mw, Iw, g") from None
     knowns = Knowns(params=params, voltage=args.voltage, coast=args.coast)
     fit = identify(logs, knowns=knowns, fixed=fixed, window=args.window, max_nfev=args.max_nfev)
     print(fit.report())

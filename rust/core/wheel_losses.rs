@@ -85,7 +85,13 @@ pub fn roller_speeds(p: &RobotParams, vy_body: f64, phid: f64) -> Wheels {
 /// The generalised force of the roller losses (inertial frame: N, N, N·m) at heading
 /// `rot`, inertial velocity `qd` and wheel loads `loads`.
 #[inline]
-pub fn roller_force(wl: &WheelLosses, p: &RobotParams, rot: Rot, qd: &Vec3, loads: &Wheels) -> Vec3 {
+pub fn roller_force(
+    wl: &WheelLosses,
+    p: &RobotParams,
+    rot: Rot,
+    qd: &Vec3,
+    loads: &Wheels,
+) -> Vec3 {
     let Rot { s, c } = rot;
     let vy_body = -s * qd[0] + c * qd[1];
     let u = roller_speeds(p, vy_body, qd[2]);
@@ -264,7 +270,7 @@ mod tests {
 
     #[test]
     fn roller_force_dissipates() {
-        // Qᵀq̇ = −Σ fᵢ uᵢ ≤ 0 at any heading and twist.
+        // Qᵀq̇ = −Σ fᵢ uᵢ < 0 at any heading and twist.
         let p = RobotParams::default();
         let wl = WheelLosses {
             roller_visc: 1.0,
@@ -276,8 +282,23 @@ mod tests {
             (0.3, Vec3::new(0.4, -0.2, 0.7)),
             (-2.0, Vec3::new(-1.0, 0.5, -0.1)),
         ] {
-            let q = roller_force(&wl, &p, Rot::of(phi), &qd, &loads);
-            assert!(q.dot(&qd) < 0.0);
+            let rot = Rot::of(phi);
+            let q = roller_force(&wl, &p, rot, &qd, &loads);
+            // the power the rollers lose, from their speeds
+            let vy_body = -rot.s * qd[0] + rot.c * qd[1];
+            let u = roller_speeds(&p, vy_body, qd[2]);
+            let lost: f64 = (0..4)
+                .map(|i| {
+                    let f = wl.roller_visc * u[i] + wl.roller_mu * loads[i] * tanh(u[i] / 0.02);
+                    f * u[i]
+                })
+                .sum();
+            assert!(lost > 0.0);
+            assert!(
+                (q.dot(&qd) + lost).abs() < 1e-12 * lost,
+                "{} {lost}",
+                q.dot(&qd)
+            );
         }
     }
 

@@ -57,7 +57,7 @@ def core_run(volts, stall, speed, V, b_visc, roller_visc, T=1.5, dt=1e-3, coast=
                    wheel_losses=WheelLosses(roller_visc=roller_visc),
                    drive=Drive(command=command, voltage=V, stall_torque=stall, no_load_speed=speed, coast=coast),
                    duration=T, dt=dt, max_error=1e3)
-    n = int(round(T / dt))
+    n = round(T / dt)
     tau = np.broadcast_to(np.asarray(volts, dtype=float), (n, 4))
     return fmwr.Plant().rollout_disturbed(scn, tau).x
 
@@ -73,7 +73,7 @@ def test_core_matches_an_independent_model(direction):
     motor, rhs = independent_twist_model(stall, speed, 12.0, 0.003, 2.0)
     s = np.zeros(6)  # x, y, φ, body-frame v_x, v_y, φ̇
     out = [s]
-    for _ in range(int(round(T / dt))):
+    for _ in range(round(T / dt)):
         tau = motor(s, volts)
         s = scipy_integrate.solve_ivp(rhs, (0, dt), s, args=(tau,), rtol=1e-11, atol=1e-13).y[:, -1]
         out.append(s)

@@ -116,12 +116,18 @@ class Identification:
 
 
 def _combination(v: np.ndarray, names: Sequence[str]) -> str:
-    big = np.argsort(-np.abs(v))
-    terms = [f"{v[i]:+.2f}·{names[i]}" for i in big if abs(v[i]) > 0.2]
-    text = " ".join(terms)
+    """A null direction of the normalised Jacobian in words: its main terms, and what it means
+    when it is one of the two degeneracies of this model."""
+    big = [i for i in np.argsort(-np.abs(v)) if abs(v[i]) > 0.05][:8]
+    text = " ".join(f"{v[i]:+.2f}·{names[i]}" for i in big)
+    involved = {names[i] for i in big}
     scale_like = {"mb", "Ib", "b_visc", "roller_visc"} | {f"stall_torque_{i}" for i in range(1, 5)}
-    if "mb" in [names[i] for i in big[:3]] and all(names[i] in scale_like for i in big if abs(v[i]) > 0.2):
+    damping = {"b_visc"} | {f"no_load_speed_{i}" for i in range(1, 5)}
+    if "mb" in involved and len(involved & scale_like) >= 3:
         text += "  (mass, inertia and torques scale together: only torque-to-mass ratios are determined; fix mb)"
+    elif involved & damping and "b_visc" in involved:
+        text += ("  (the motors' back-EMF slope stall_torque/no_load_speed and the viscous friction b_visc act alike: "
+                 "only their sum per wheel is determined; fix b_visc, or log coasts with the motors floating)")
     return text
 
 
@@ -187,7 +193,7 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
                for w in wins]
 
     def full(theta: np.ndarray) -> np.ndarray:
-        v = base.copy()
+        v: np.ndarray = base.copy()
         v[fi] = theta * scale
         return v
 
@@ -248,7 +254,7 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
     r = res.fun
     dof = max(m - P, 1)
     s2 = float(np.sum(r**2) / dof)
-    U, S, Vt = np.linalg.svd(J, full_matrices=False)
+    _U, S, Vt = np.linalg.svd(J, full_matrices=False)
     tol = RANK_TOLERANCE * S[0]
     finite = S > tol
     # Covariance of the normalised parameters over the determined directions; a parameter
@@ -258,8 +264,7 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
     if (~finite).any():
         var[np.any(np.abs(Vt[~finite]) > 0.05, axis=0)] = np.inf
     std_theta = np.sqrt(var)
-    v = full(theta)
-    values = {n: float(x) for n, x in zip(PARAMETERS, v)}
+    values = {n: float(x) for n, x in zip(PARAMETERS, full(theta))}
     std = {n: float(std_theta[i] * scale[i]) for i, n in enumerate(free)}
     determined = {n: bool(std[n] < DETERMINED_BELOW * max(abs(values[n]), TYPICAL[n])) for n in free}
     unident = [_combination(Vt[k], free) for k in range(P) if S[k] <= tol]
@@ -271,7 +276,7 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
         for j in range(i + 1, P):
             if abs(corr[i, j]) > 0.95:
                 correlations[(n, free[j])] = float(corr[i, j])
-    for i, n in enumerate(free):
+    for n in free:
         if not determined[n] and not any(n in u for u in unident):
             partners = [b if a == n else a for (a, b), c in correlations.items() if n in (a, b)]
             unident.append(f"{n}: std {std[n]:.3g} ({DESCRIPTIONS[n]})" + (f"; trades off against {', '.join(partners)}" if partners else ""))

@@ -165,7 +165,7 @@ def held_average(t0: float, steps: int, dt: float, delay: float, t: np.ndarray, 
     ``(steps, 4)``. The average (not the value at the step's start) makes a rollout
     continuous in the delay, so the fit can differentiate by it."""
     edges = t0 + np.arange(steps + 1) * dt - delay
-    return np.diff(held_integral(edges, t, cmd), axis=0) / dt  # type: ignore[no-any-return]
+    return np.diff(held_integral(edges, t, cmd), axis=0) / dt
 
 
 class Rollouts:

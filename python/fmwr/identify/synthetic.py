@@ -74,15 +74,17 @@ def synthetic_logs(manoeuvres: Sequence[str] = tuple(MANOEUVRES), *, truth: Opti
     truth = dict(TRUTH, **(truth or {}))
     kn = knowns or Knowns()
     rng = np.random.default_rng(seed)
-    steps = int(round(duration / dt))
+    steps = round(duration / dt)
     scale = duration / _KNOTS_T[-1]
     knots_t = np.array(_KNOTS_T) * scale
 
     def duty(t: np.ndarray, pattern: np.ndarray) -> np.ndarray:
-        return np.interp(t, knots_t, _KNOTS_D)[..., None] * pattern
+        out: np.ndarray = np.interp(t, knots_t, _KNOTS_D)[..., None] * pattern
+        return out
 
     def volts(d: np.ndarray) -> np.ndarray:
-        return battery - 0.5 * np.abs(d).mean(axis=-1)
+        out: np.ndarray = battery - 0.5 * np.abs(d).mean(axis=-1)
+        return out
 
     patterns = [wheel_pattern(MANOEUVRES[m], kn.params) for m in manoeuvres]
     # The robot's controller sends a command at each logged sample and holds it until the next.

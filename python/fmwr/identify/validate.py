@@ -4,7 +4,7 @@ states a horizon ahead and open loop over a whole log, beside the two baselines
 """
 from __future__ import annotations
 
-from typing import Any, Dict, List, Optional, Protocol, Sequence
+from typing import Any, Dict, List, Mapping, Optional, Protocol, Sequence
 
 import numpy as np
 
@@ -63,12 +63,15 @@ def prediction_errors(model: Predictor, logs: Sequence[DriveLog], horizon: Optio
 
 
 def compare_models(fit: Identification, train: Sequence[DriveLog], test: Sequence[DriveLog],
-                   horizons: Sequence[Optional[float]] = (0.5, 1.0, None)) -> List[Dict[str, Any]]:
+                   horizons: Sequence[Optional[float]] = (0.5, 1.0, None),
+                   others: Optional[Mapping[str, Identification]] = None) -> List[Dict[str, Any]]:
     """Each model's errors on each held-out log and horizon: rows of ``log``, ``horizon``
     (s, or ``"open loop"``), ``model``, ``position`` (m), ``heading`` (rad). The
-    baselines are fitted on ``train`` (the lag on 1 s windows, as the physics model)."""
+    baselines are fitted on ``train`` (the lag on 1 s windows, as the physics model);
+    ``others`` adds more fits by name (e.g. one without the roller losses)."""
     models: Dict[str, Predictor] = {
         "physics (fmwr)": PhysicsPredictor(fit),
+        **{name: PhysicsPredictor(f) for name, f in (others or {}).items()},
         "first-order lag": LagBaseline(train, fit.knowns, windows_of(train, 1.0, 0.5)),
         "kinematic": KinematicBaseline(train, fit.knowns),
     }
