@@ -203,3 +203,20 @@ def test_cli_identify(tmp_path, train, capsys):
     rc = main(["identify", paths[0], "--columns", "t=nope,x=odom_x,y=odom_y,phi=yaw", "--wheels", ",".join(cols["wheels"])])
     assert rc == 2
     assert "no column 'nope'" in capsys.readouterr().err
+
+
+def test_the_tuning_evaluates_the_identified_robot(fit_weighed):
+    pytest.importorskip("optuna")
+    scn = fit_weighed.scenario(duration=21.0)
+    runs = fmwr.tune.ScenarioSet("my robot", (("identified seed 0", scn, 0),))
+    (score,) = fmwr.tune.evaluate([fmwr.Controller("rise_lqr")], runs)
+    assert score.failed == 0, score.errors
+    assert np.all(np.isfinite(score.values))
+
+
+def test_a_prior_pins_the_mass(train):
+    # only the scale-free part is left free: mass, inertia, stall torques
+    known = {k: v for k, v in TRUTH.items() if k != "mb" and k != "Ib" and not k.startswith("stall_torque")}
+    fit = fmwr.identify(train, priors={"mb": (12.0, 0.05)}, fixed=known, stride=1.5, max_nfev=25)
+    assert fit.values["mb"] == pytest.approx(12.0, abs=0.2)
+    assert fit.determined["mb"] and fit.determined["stall_torque_2"]

@@ -143,9 +143,9 @@ def windows_of(logs: Sequence[DriveLog], length: float, stride: float) -> List[W
             start = t[a]
             while True:
                 i0 = int(np.searchsorted(t[a:b], start)) + a
-                i1 = int(np.searchsorted(t[a:b], t[i0] + length, side="right")) + a - 1
                 if i0 >= b - 1 or t[i0] + 0.75 * length > t[b - 1]:
                     break
+                i1 = int(np.searchsorted(t[a:b], t[i0] + length, side="right")) + a - 1
                 if i1 > i0:
                     out.append(Window(k, i0, i1))
                 start = t[i0] + stride
