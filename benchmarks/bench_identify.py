@@ -1,6 +1,6 @@
 """What one Jacobian of fmwr.identify's fit costs: every window under every parameter set in
-one core batch (what the fit does) against one batch plant per rollout, stepped in turn
-(docs/decisions.md, decision 83).
+one core batch, all steps in one call (what the fit does), against the same batch stepped
+one call per step, and against one plant per rollout (docs/decisions.md, decision 83).
 
     python benchmarks/bench_identify.py [--repeats 3]
 
@@ -31,6 +31,16 @@ def one_by_one(ro: Rollouts, values: np.ndarray, rows: np.ndarray) -> None:
             plant.step(np.ascontiguousarray(tau[s: s + 1]), None)
 
 
+def per_step(ro: Rollouts, values: np.ndarray, rows: np.ndarray) -> None:
+    """The same batch, one call into the core per step."""
+    delay = values[:, PARAMETERS.index("delay")]
+    tau = np.stack([held_average(ro.t0[w], ro.steps, ro.knowns.dt, delay[j], ro.logs[ro.windows[int(w)].log].t,
+                                 ro.cmd[ro.windows[int(w)].log]) for j, w in enumerate(rows)], axis=1)
+    plant = _fmwr.BatchPlant(ro._dicts(values, rows), [0] * len(rows), None)
+    for s in range(ro.steps):
+        plant.step(np.ascontiguousarray(tau[s]), None)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
@@ -41,19 +51,18 @@ def main() -> None:
     n_sets = len(PARAMETERS) + 1
     values = np.repeat(vector(TRUTH)[None], n_sets * len(wins), axis=0)
     rows = np.tile(np.arange(len(wins)), n_sets)
-    batch, single = [], []
+    times: dict = {"one call": [], "one call per step": [], "one plant per rollout": []}
     for _ in range(args.repeats):
-        t = time.perf_counter()
-        ro.run(values, rows)
-        batch.append(time.perf_counter() - t)
-        t = time.perf_counter()
-        one_by_one(ro, values, rows)
-        single.append(time.perf_counter() - t)
-    b, s = float(np.median(batch)), float(np.median(single))
-    print(f"{len(rows)} rollouts of {ro.steps} steps ({len(wins)} windows x {n_sets} parameter sets)")
-    print(f"one batch:            {b:.3f} s (median of {args.repeats})")
-    print(f"one plant per window: {s:.3f} s")
-    print(f"ratio:                {s / b:.1f}x")
+        for name, f in (("one call", lambda: ro.run(values, rows)), ("one call per step", lambda: per_step(ro, values, rows)),
+                        ("one plant per rollout", lambda: one_by_one(ro, values, rows))):
+            t = time.perf_counter()
+            f()
+            times[name].append(time.perf_counter() - t)
+    med = {k: float(np.median(v)) for k, v in times.items()}
+    print(f"{len(rows)} rollouts of {ro.steps} steps ({len(wins)} windows x {n_sets} parameter sets), "
+          f"median of {args.repeats} interleaved repeats")
+    for k, v in med.items():
+        print(f"{k:<22} {v:.3f} s  ({v / med['one call']:.1f}x one call)")
 
 
 if __name__ == "__main__":

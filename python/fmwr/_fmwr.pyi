@@ -318,6 +318,11 @@ class BatchPlant:
     ) -> Tuple[NDArray[np.float64], List[Tuple[int, str, str, float]]]:
         """``(N, 4)`` torques in (GIL released); ``((N, 6) states, failures)`` out, failures
         ``(index, kind, message, t)`` of the robots that failed in this step."""
+    def rollout(
+        self, tau: NDArray[np.float64]
+    ) -> Tuple[NDArray[np.float64], List[Tuple[int, str, str, float, int]]]:
+        """``(steps, N, 4)`` commands in (GIL released); ``((steps + 1, N, 6) states,
+        failures)`` out, failures ``(index, kind, message, t, step)``."""
     def states(self) -> NDArray[np.float64]:
         """``(N, 6)`` states."""
     def times(self) -> NDArray[np.float64]:

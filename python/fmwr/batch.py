@@ -142,6 +142,22 @@ class BatchPlant:
             _raise(failures)
         return states
 
+    def rollout(self, tau: ArrayLike, *, on_error: str = "raise") -> np.ndarray:
+        """Many steps of every robot in one call: ``tau`` ``(steps, N, 4)`` (row ``k``: the
+        torques — or the drive's commands — of step ``k``); returns the ``(steps + 1, N, 6)``
+        states, the first row the states before. The same bits as :meth:`step` called
+        ``steps`` times; a robot that fails keeps its last state from then on, and
+        ``on_error`` is as :meth:`step`'s (``"raise"`` after the whole rollout)."""
+        if on_error not in ("raise", "flag"):
+            raise ValueError(f"on_error must be 'raise' or 'flag' (got {on_error!r})")
+        a = np.ascontiguousarray(tau, dtype=np.float64)
+        if a.ndim != 3 or a.shape[1:] != (len(self), 4):
+            raise ValueError(f"tau must have shape (steps, {len(self)}, 4) (got {a.shape})")
+        states, failures = self._batch.rollout(a)
+        if failures and on_error == "raise":
+            _raise([f[:4] for f in failures])
+        return states
+
     @property
     def states(self) -> np.ndarray:
         """``(N, 6)`` states ``[x, y, φ, ẋ, ẏ, φ̇]``."""

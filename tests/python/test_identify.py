@@ -220,3 +220,25 @@ def test_a_prior_pins_the_mass(train):
     fit = fmwr.identify(train, priors={"mb": (12.0, 0.05)}, fixed=known, stride=1.5, max_nfev=25)
     assert fit.values["mb"] == pytest.approx(12.0, abs=0.2)
     assert fit.determined["mb"] and fit.determined["stall_torque_2"]
+
+
+def test_batch_rollout_is_the_steps():
+    scns = [fmwr.Scenario.case2(duration=1.0), fmwr.Scenario.case1(duration=1.0), fmwr.Scenario(duration=1.0)]
+    tau = np.random.default_rng(3).normal(size=(40, 3, 4))
+    a = fmwr.BatchPlant(scns, seeds=7)
+    x = a.rollout(tau)
+    b = fmwr.BatchPlant(scns, seeds=7)
+    want = [b.states] + [b.step(t).copy() for t in tau]
+    assert np.array_equal(x, np.array(want))
+    # a robot that fails stays put and is named with its step
+    bad = tau.copy()
+    bad[10, 1, 2] = np.nan
+    c = fmwr.BatchPlant(scns, seeds=7)
+    with pytest.raises(fmwr.SimulationDiverged, match="robot 1"):
+        c.rollout(bad)
+    d = fmwr.BatchPlant(scns, seeds=7)
+    x = d.rollout(bad, on_error="flag")
+    assert d.failed.tolist() == [False, True, False]
+    assert np.array_equal(x[11:, 1], np.repeat(x[10:11, 1], 30, axis=0))
+    with pytest.raises(ValueError, match="shape"):
+        d.rollout(tau[:, :2])

@@ -233,16 +233,12 @@ class Rollouts:
             wd = self.windows[int(w)]
             tau[:, j] = held_average(self.t0[w], self.steps, dt, delay[j], self.logs[wd.log].t, self.cmd[wd.log])
         plant = _fmwr.BatchPlant(self._dicts(vals, win), [0] * len(win), None)
-        states = np.full((self.steps + 1, len(win), 6), np.nan)
-        states[0] = self.x0[win]
+        # every step of every rollout in one call into the core
+        states, failures = plant.rollout(np.ascontiguousarray(tau))
         failed = np.zeros(len(win), dtype=bool)
-        for s in range(self.steps):
-            x, failures = plant.step(np.ascontiguousarray(tau[s]), None)
-            states[s + 1] = x
-            for f in failures:
-                failed[f[0]] = True
-            if failures:
-                states[s + 1, failed] = np.nan
+        for f in failures:
+            failed[f[0]] = True
+            states[f[4] + 1:, f[0]] = np.nan
         return states, failed
 
     def predict(self, states: np.ndarray, win: Optional[np.ndarray] = None) -> List[np.ndarray]:

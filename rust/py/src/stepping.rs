@@ -10,10 +10,10 @@ use fmwr_core::reference::RefSample;
 use fmwr_core::scenario::{all_finite_bounded, StepDetail};
 use fmwr_core::stepping::{BatchController, BatchPlant, OwnedController, OwnedPlant};
 use fmwr_core::{Error, State, Vec3, Wheels};
-use numpy::ndarray::Array2;
+use numpy::ndarray::{Array2, Array3};
 use numpy::{
-    IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
-    PyUntypedArrayMethods,
+    IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1,
+    PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList, PyTuple};
@@ -135,6 +135,8 @@ fn dict_arg<'py>(v: &Bound<'py, PyAny>, name: &str) -> PyResult<Bound<'py, PyDic
 type Arr1<'py> = Bound<'py, PyArray1<f64>>;
 /// The robots of a batch step that failed: `(index, error kind, message, t)`.
 type Failures = Vec<(usize, &'static str, String, f64)>;
+/// Failures of a rollout: also the step each robot failed at.
+type RolloutFailures = Vec<(usize, &'static str, String, f64, usize)>;
 
 fn array1<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
     PyArray1::from_slice(py, v)
@@ -735,6 +737,64 @@ impl BatchPlantPy {
             })
             .collect();
         Ok((out, failures))
+    }
+
+    /// ``steps`` steps of every robot in one call (GIL released): ``tau``
+    /// ``(steps, N, 4)`` in, ``(steps + 1, N, 6)`` states out, the first row the states
+    /// before. A robot that fails keeps its last state from then on (frozen until reset).
+    /// Returns ``(states, failures)``, failures as :meth:`step`'s, each with the step index
+    /// it failed at: ``(index, kind, message, t, step)``.
+    fn rollout<'py>(
+        &mut self,
+        py: Python<'py>,
+        tau: PyReadonlyArray3<'py, f64>,
+    ) -> PyResult<(Bound<'py, PyArray3<f64>>, RolloutFailures)> {
+        let n = self.batch.len();
+        let a = tau.as_array();
+        let steps = a.shape()[0];
+        if a.shape()[1..] != [n, 4] {
+            return Err(value_error(format!(
+                "tau must have shape (steps, {n}, 4), one row of wheel commands per step and robot (got {:?})",
+                a.shape()
+            )));
+        }
+        let tau_flat: Vec<f64> = match tau.as_slice() {
+            Ok(s) => s.to_vec(),
+            Err(_) => a.iter().copied().collect(),
+        };
+        let mut buf = vec![0.0; (steps + 1) * n * 6];
+        let batch = &mut self.batch;
+        let failed = py
+            .detach(|| -> Result<Vec<(usize, Error, usize)>, Error> {
+                let (first, rest) = buf.split_at_mut(n * 6);
+                batch.states(first)?;
+                let mut failed = Vec::new();
+                for (k, (row, x)) in tau_flat
+                    .chunks_exact(n * 4)
+                    .zip(rest.chunks_exact_mut(n * 6))
+                    .enumerate()
+                {
+                    for (i, e) in batch.step(row, x)? {
+                        failed.push((i, e, k));
+                    }
+                }
+                Ok(failed)
+            })
+            .map_err(to_py)?;
+        let failures = failed
+            .into_iter()
+            .map(|(i, e, k)| {
+                let (kind, t) = match e {
+                    Error::Diverged { t, .. } => ("SimulationDiverged", t),
+                    _ => ("ValueError", f64::NAN),
+                };
+                (i, kind, e.to_string(), t, k)
+            })
+            .collect();
+        let states = Array3::from_shape_vec((steps + 1, n, 6), buf)
+            .map(|a| a.into_pyarray(py))
+            .map_err(|e| value_error(e.to_string()))?;
+        Ok((states, failures))
     }
 
     /// The ``(N, 6)`` states.
