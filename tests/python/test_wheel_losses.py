@@ -152,3 +152,16 @@ def test_defaults_are_off_and_round_trip():
 def test_bad_values_name_the_field(cls, kw, words):
     with pytest.raises(ValueError, match=words):
         Scenario(**{"wheel_losses" if cls is WheelLosses else "drive": cls(**kw)})
+
+
+def test_a_sweep_varies_the_losses_and_the_drive():
+    from fmwr.sweep.keys import apply_values
+
+    base = Scenario.case1()
+    scn, _, _ = apply_values(base, {"wheel_losses.roller_visc": 2.5, "drive.coast": "braking",
+                                    "drive.brake_torque": 0.4}, lambda _k: np.random.default_rng(0))
+    assert scn.wheel_losses.roller_visc == 2.5 and scn.wheel_losses.roller_mu == base.wheel_losses.roller_mu
+    assert scn.drive.coast == "braking" and scn.drive.brake_torque == 0.4
+    fmwr.sweep.keys.check_key("wheel_losses.roller_mu", [fmwr.Controller("rise_lqr")])
+    with pytest.raises(ValueError, match="unknown sweep key"):
+        fmwr.sweep.keys.check_key("wheel_losses.bogus", [fmwr.Controller("rise_lqr")])

@@ -10,7 +10,7 @@ import numpy as np
 from ..controllers import Controller, valid_gains
 from ..params import RobotParams
 from ..profiles import Constant, Profile, Samples, Sinusoids, profile_bound
-from ..scenario import Actuator, Scenario, Sensor, WheelGround
+from ..scenario import Actuator, Drive, Scenario, Sensor, WheelGround, WheelLosses
 
 __all__ = ["KEYS", "apply_values", "check_key"]
 
@@ -18,7 +18,7 @@ _SCENARIO_FIELDS = {f.name for f in fields(Scenario)} - {"params", "wheel_ground
 _PARAM_FIELDS = {f.name for f in fields(RobotParams)}
 _WG_FIELDS = {f.name for f in fields(WheelGround)}
 #: Scenario parts whose fields a key ``part.field`` sets (the others keep the base's).
-_PARTS = {"actuator": Actuator, "sensor": Sensor}
+_PARTS = {"actuator": Actuator, "sensor": Sensor, "wheel_losses": WheelLosses, "drive": Drive}
 _PART_FIELDS = {part: {f.name for f in fields(cls)} for part, cls in _PARTS.items()}
 _PROFILE_TYPES = (Constant, Sinusoids, Samples)
 _X0_NAMES = ("x", "y", "phi", "xdot", "ydot", "phidot")
@@ -38,6 +38,8 @@ KEYS: Dict[str, str] = {
     "wheel_ground.<field>": "a field of fmwr.WheelGround, e.g. wheel_ground.mu_roll",
     "actuator.<field>": "a field of fmwr.Actuator, e.g. actuator.torque_limit",
     "sensor.<field>": "a field of fmwr.Sensor, e.g. sensor.delay",
+    "wheel_losses.<field>": "a field of fmwr.WheelLosses, e.g. wheel_losses.roller_visc",
+    "drive.<field>": "a field of fmwr.Drive, e.g. drive.brake_torque",
     "gains.<name>": "a controller gain, applied to each controller that has it (fmwr.valid_gains)",
 }
 
