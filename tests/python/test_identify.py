@@ -176,6 +176,10 @@ def test_fit_arguments_are_checked(train):
         fmwr.identify(train, fixed={"mass": 12.0})
     with pytest.raises(ValueError, match=r"fixed\['mb'\] must be in"):
         fmwr.identify(train, fixed={"mb": -1.0})
+    for kw, words in (({"stride": 0.0}, "stride"), ({"window": -1.0}, "window"), ({"loss": "l3"}, "loss"),
+                      ({"max_nfev": 0}, "max_nfev"), ({"noise": (0.1, 0.1, 0.1)}, "noise")):
+        with pytest.raises(ValueError, match=words):
+            fmwr.identify(train, **kw)
     short = [fmwr.identify.DriveLog(t=train[0].t[:4], pose=train[0].pose[:4], command=train[0].command[:4])]
     with pytest.raises(ValueError, match="no window"):
         fmwr.identify(short, window=1.0)

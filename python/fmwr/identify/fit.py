@@ -32,6 +32,8 @@ RANK_TOLERANCE = 1e-3
 #: A parameter is reported as determined when its standard deviation is below this
 #: fraction of ``max(|value|, typical size)``.
 DETERMINED_BELOW = 0.25
+#: SciPy's losses for ``least_squares``.
+LOSSES = ("linear", "soft_l1", "huber", "cauchy", "arctan")
 #: Finite-difference step of the Jacobian, in normalised units (fraction of a typical size).
 FD_STEP = 1e-3
 
@@ -159,6 +161,15 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
             too short for one window.
     """
     optimize = _require_scipy()
+    for name, x in (("window", window), ("stride", stride), *((f"noise[{i}]", v) for i, v in enumerate(noise))):
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not (np.isfinite(x) and x > 0):
+            raise ValueError(f"{name} must be a number > 0 (got {x!r})")
+    if len(noise) != 4:
+        raise ValueError(f"noise must be 4 numbers: position (m), heading (rad), speed (m/s), yaw rate (rad/s) (got {noise!r})")
+    if isinstance(max_nfev, bool) or not isinstance(max_nfev, int) or max_nfev < 1:
+        raise ValueError(f"max_nfev must be an integer >= 1 (got {max_nfev!r})")
+    if loss not in LOSSES:
+        raise ValueError(f"loss must be one of {', '.join(map(repr, LOSSES))} (got {loss!r})")
     kn = knowns or Knowns(params=params or RobotParams())
     lg: List[DriveLog] = as_logs(logs, **read)
     fixed = dict(fixed or {})
