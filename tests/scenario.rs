@@ -189,29 +189,38 @@ fn the_cases_are_the_defaults_with_their_changes() {
 fn what_a_step_saw_from_its_first_stage_is_what_asking_apart_gives() {
     // The recording reads the loads, slip, true disturbance and applied torque from the
     // integrator's first stage; `detail` evaluates them apart (the lumped disturbance
-    // through `Plant::accel`). With slip, friction, a moving COM, noise and an actuator
-    // that limits and lags, both must give the same bits on every step.
-    let mut scn = Scenario {
+    // through `Plant::accel`). With slip, friction, a moving COM and noise, then (1) an
+    // actuator that limits and lags a torque command, (2) roller losses and a voltage
+    // drive with shorted coasting, both must give the same bits on every step.
+    use fmwr_core::wheel_losses::{Coast, Command};
+    let mut base = Scenario {
         duration: 1.0,
         seed: 5,
         actuator: fmwr_core::actuator::Actuator::gear_motor(),
         ..presets::case2()
     };
-    scn.plant.wheel_ground.mu_roll = 0.02;
-    scn.plant.wheel_ground.b_visc = 0.01;
-    let mut plant = ScenarioPlant::new(&scn).unwrap();
-    let mut cut = 0;
-    for k in 0..scn.steps() {
-        let s = (k as f64 * 0.01).sin();
-        let tau = Wheels::new(9.0 * s, -3.0, 6.0 * s, 2.0 + s);
-        let apart = plant.detail(&tau);
-        let mut seen = fmwr_core::sim::StepDetail::default();
-        plant.step_seeing(&tau, &mut seen).unwrap();
-        assert_eq!(seen, apart, "step {k}");
-        cut += usize::from(plant.state().saturated());
+    base.plant.wheel_ground.mu_roll = 0.02;
+    base.plant.wheel_ground.b_visc = 0.01;
+    let mut losses = base;
+    losses.plant.wheel_losses.roller_visc = 3.0;
+    losses.plant.wheel_losses.roller_mu = 0.05;
+    losses.drive.command = Command::Voltage;
+    losses.drive.coast = Coast::Shorted;
+    for (scn, amplitude, must_cut) in [(base, 9.0, true), (losses, 20.0, false)] {
+        let mut plant = ScenarioPlant::new(&scn).unwrap();
+        let mut cut = 0;
+        for k in 0..scn.steps() {
+            let s = (k as f64 * 0.01).sin();
+            let tau = Wheels::new(amplitude * s, -3.0, 0.7 * amplitude * s, 2.0 + s);
+            let apart = plant.detail(&tau);
+            let mut seen = fmwr_core::sim::StepDetail::default();
+            plant.step_seeing(&tau, &mut seen).unwrap();
+            assert_eq!(seen, apart, "step {k}");
+            cut += usize::from(plant.state().saturated());
+        }
+        assert!(
+            !must_cut || cut > 0,
+            "the actuator never cut the command: not a test of tau_applied"
+        );
     }
-    assert!(
-        cut > 0,
-        "the actuator never cut the command: not a test of tau_applied"
-    );
 }

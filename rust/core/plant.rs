@@ -161,17 +161,17 @@ impl Plant {
     /// `q̈` from eq. (4) plus the moving-COM terms.
     #[inline]
     pub fn accel(&self, x: &State, tau: &Wheels, tau_ext: &Wheels, exo: &Exo) -> Vec3 {
-        let phid = x[5];
         // One sincos per evaluation, shared by B, C, M and the wheel speeds.
         let rot = Rot::of(x[2]);
         let tau_eff = self.wheels_rot(x, rot, tau, tau_ext, exo).tau_eff;
-        self.accel_of(rot, phid, &tau_eff, exo)
+        self.accel_of(x, rot, &tau_eff, exo)
     }
 
     /// `q̈` given the torques that reach the ground.
     #[inline]
-    fn accel_of(&self, rot: Rot, phid: f64, tau_eff: &Wheels, exo: &Exo) -> Vec3 {
+    fn accel_of(&self, x: &State, rot: Rot, tau_eff: &Wheels, exo: &Exo) -> Vec3 {
         let p = &self.cfg.params;
+        let phid = x[5];
         let mut f =
             generalised_force_rot(rot, p.r, p.L(), tau_eff) - coriolis(rot, phid, &exo.c, exo.mb);
         if self.cfg.com_dynamics {
@@ -222,7 +222,7 @@ impl Plant {
         let h2 = 0.5 * dt;
         let rot = Rot::of(x[2]);
         let wd = self.wheels_rot(x, rot, tau, tau_ext, exo[0]);
-        let a1 = self.accel_of(rot, x[5], &wd.tau_eff, exo[0]);
+        let a1 = self.accel_of(x, rot, &wd.tau_eff, exo[0]);
         let d_true = self.M0.mul(&a1) - generalised_force(x[2], p.r, p.L(), tau);
         let k1 = State::new(x[3], x[4], x[5], a1[0], a1[1], a1[2]);
         let k2 = self.deriv(&(x + k1 * h2), tau, tau_ext, exo[1]);
