@@ -15,6 +15,8 @@
 //! The defaults are no limit, no motor line and no lag: the applied torque is the
 //! command, bit for bit, and the paper's runs are unchanged.
 
+use crate::math::Real;
+
 use crate::dynamics::Wheels;
 use crate::error::{non_negative, Error};
 
@@ -22,13 +24,13 @@ use crate::error::{non_negative, Error};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Actuator {
     /// largest wheel torque the drive gives, either sign (N·m; ∞: none)
-    pub torque_limit: f64,
+    pub torque_limit: Real,
     /// stall torque at the wheel of the motor line (N·m; ∞: no motor line)
-    pub stall_torque: f64,
+    pub stall_torque: Real,
     /// no-load wheel speed of the motor line (rad/s)
-    pub no_load_speed: f64,
+    pub no_load_speed: Real,
     /// time constant of the first-order torque lag (s; 0: none)
-    pub tau_lag: f64,
+    pub tau_lag: Real,
 }
 
 crate::fields!(Actuator, "actuator" {
@@ -61,9 +63,9 @@ impl Actuator {
     /// The paper's: the plant applies the command.
     pub const fn ideal() -> Self {
         Self {
-            torque_limit: f64::INFINITY,
-            stall_torque: f64::INFINITY,
-            no_load_speed: f64::INFINITY,
+            torque_limit: Real::INFINITY,
+            stall_torque: Real::INFINITY,
+            no_load_speed: Real::INFINITY,
             tau_lag: 0.0,
         }
     }
@@ -95,7 +97,7 @@ impl Actuator {
     /// The motor line of a DC gear motor from its supply voltage `V`, torque constant
     /// `kt` (N·m/A), winding resistance `R` (Ω) and gear ratio `n`, losses ignored:
     /// stall torque `n kt V / R`, no-load speed `V / (n kt)`. No limit, no lag.
-    pub fn from_motor(voltage: f64, kt: f64, resistance: f64, gear_ratio: f64) -> Self {
+    pub fn from_motor(voltage: Real, kt: Real, resistance: Real, gear_ratio: Real) -> Self {
         Self {
             stall_torque: gear_ratio * kt * voltage / resistance,
             no_load_speed: voltage / (gear_ratio * kt),
@@ -126,8 +128,8 @@ impl Actuator {
     /// Applies the command unchanged (no limit, no motor line, no lag).
     #[inline]
     pub fn is_ideal(&self) -> bool {
-        self.torque_limit == f64::INFINITY
-            && self.stall_torque == f64::INFINITY
+        self.torque_limit == Real::INFINITY
+            && self.stall_torque == Real::INFINITY
             && self.tau_lag == 0.0
     }
 
@@ -135,12 +137,12 @@ impl Actuator {
     /// wheel speeds `theta_dot` (rad/s) at its start and the torque `last` they
     /// applied over the step before (the lag's state).
     #[inline]
-    pub fn output(&self, cmd: &Wheels, theta_dot: &Wheels, last: &Wheels, dt: f64) -> Output {
+    pub fn output(&self, cmd: &Wheels, theta_dot: &Wheels, last: &Wheels, dt: Real) -> Output {
         let mut saturated = false;
         let mut target = *cmd;
         for i in 0..4 {
             let (mut lo, mut hi) = (-self.torque_limit, self.torque_limit);
-            if self.stall_torque != f64::INFINITY {
+            if self.stall_torque != Real::INFINITY {
                 let w = theta_dot[i] / self.no_load_speed;
                 lo = lo.max(-self.stall_torque * (1.0 + w));
                 hi = hi.min(self.stall_torque * (1.0 - w));
@@ -154,7 +156,7 @@ impl Actuator {
             target[i] = v;
         }
         let tau = if self.tau_lag > 0.0 {
-            let a = 1.0 - libm::exp(-dt / self.tau_lag);
+            let a = 1.0 - crate::math::exp(-dt / self.tau_lag);
             last + (target - last) * a
         } else {
             target
@@ -245,7 +247,7 @@ mod tests {
             }
         ));
         let nan = Actuator {
-            tau_lag: f64::NAN,
+            tau_lag: Real::NAN,
             ..Actuator::ideal()
         };
         assert!(nan.validate().is_err());

@@ -1,15 +1,17 @@
 //! The critic basis `ψ(e)`: the 21 products `ei ej` (i ≤ j) of the 6-dim error
 //! (docs/decisions.md, decision 12). `V = Wᵀψ(e) = eᵀ P e` with `P_ii = W_ii`, `P_ij = W_ij / 2`.
 
+use crate::math::Real;
+
 use crate::dynamics::State;
 use nalgebra::{SMatrix, SVector};
 
 /// Number of basis functions.
 pub const NW: usize = 21;
 /// A weight vector.
-pub type Weights = SVector<f64, NW>;
+pub type Weights = SVector<Real, NW>;
 /// 6×6 matrix.
-pub type Mat6 = SMatrix<f64, 6, 6>;
+pub type Mat6 = SMatrix<Real, 6, 6>;
 
 /// `(i, j)` of each basis function, in row-major order of the upper triangle.
 pub const PAIRS: [(usize, usize); NW] = {
@@ -35,7 +37,7 @@ pub const PAIRS: [(usize, usize); NW] = {
 
 /// `f(i, j)` for the pairs of [`PAIRS`], in its order.
 #[inline(always)]
-fn upper_triangle(mut f: impl FnMut(usize, usize) -> f64) -> Weights {
+fn upper_triangle(mut f: impl FnMut(usize, usize) -> Real) -> Weights {
     let mut out = Weights::zeros();
     let mut slots = out.iter_mut();
     for i in 0..6 {
@@ -51,21 +53,21 @@ fn upper_triangle(mut f: impl FnMut(usize, usize) -> f64) -> Weights {
 /// `ψ(e)`.
 #[inline]
 pub fn psi(e: &State) -> Weights {
-    let e = <[f64; 6]>::from(*e);
+    let e = <[Real; 6]>::from(*e);
     upper_triangle(|i, j| e[i] * e[j])
 }
 
 /// `∇ψ(e) v`: the directional derivative of ψ at `e` along `v`.
 #[inline]
 pub fn grad_psi_times(e: &State, v: &State) -> Weights {
-    let (e, v) = (<[f64; 6]>::from(*e), <[f64; 6]>::from(*v));
+    let (e, v) = (<[Real; 6]>::from(*e), <[Real; 6]>::from(*v));
     upper_triangle(|i, j| e[i] * v[j] + e[j] * v[i])
 }
 
 /// `∇ψ(e)ᵀ W = ∂(Wᵀψ)/∂e = 2 P(W) e`.
 #[inline]
 pub fn grad_psi_t_times(e: &State, w: &Weights) -> State {
-    let e = <[f64; 6]>::from(*e);
+    let e = <[Real; 6]>::from(*e);
     let mut g = [0.0; 6];
     let mut weights = w.iter();
     for i in 0..6 {

@@ -5,9 +5,11 @@
 //! integral, random-generator words, the plant's time and state …), not what it was
 //! built from: it is loaded into an object rebuilt from the same configuration, and a
 //! header (a tag and the length of every part) refuses one made by another kind of
-//! object. Numbers are stored as their little-endian bits, so nothing is rounded.
+//! object. Numbers are stored as their little-endian bits, so nothing is rounded (an
+//! `f32` build stores its reals widened to `f64`, which is exact).
 
 use crate::error::Error;
+use crate::math::{at, wide, Real};
 use std::vec::Vec;
 
 /// Writes a checkpoint.
@@ -34,10 +36,10 @@ impl Writer {
     }
 
     /// Append several numbers, with their count.
-    pub fn f64s(&mut self, v: &[f64]) {
+    pub fn f64s(&mut self, v: &[Real]) {
         self.u64(v.len() as u64);
         for x in v {
-            self.f64(*x);
+            self.f64(wide(*x));
         }
     }
 
@@ -47,9 +49,9 @@ impl Writer {
     }
 
     /// Append an optional number.
-    pub fn opt_f64(&mut self, v: Option<f64>) {
+    pub fn opt_f64(&mut self, v: Option<Real>) {
         self.u64(u64::from(v.is_some()));
-        self.f64(v.unwrap_or(0.0));
+        self.f64(wide(v.unwrap_or(0.0)));
     }
 
     /// The bytes.
@@ -67,7 +69,7 @@ pub struct Reader<'a> {
 
 const BAD: Error = Error::InvalidParameter {
     name: "state",
-    value: f64::NAN,
+    value: Real::NAN,
     expected: "a checkpoint made by state() of an object built from the same configuration",
 };
 
@@ -99,12 +101,12 @@ impl<'a> Reader<'a> {
     }
 
     /// `out.len()` numbers (their stored count must match).
-    pub fn f64s(&mut self, out: &mut [f64]) -> Result<(), Error> {
+    pub fn f64s(&mut self, out: &mut [Real]) -> Result<(), Error> {
         if self.u64()? != out.len() as u64 {
             return Err(BAD);
         }
         for x in out.iter_mut() {
-            *x = self.f64()?;
+            *x = at(self.f64()?);
         }
         Ok(())
     }
@@ -118,9 +120,9 @@ impl<'a> Reader<'a> {
     }
 
     /// An optional number.
-    pub fn opt_f64(&mut self) -> Result<Option<f64>, Error> {
+    pub fn opt_f64(&mut self) -> Result<Option<Real>, Error> {
         let some = self.u64()?;
-        let v = self.f64()?;
+        let v = at(self.f64()?);
         match some {
             0 => Ok(None),
             1 => Ok(Some(v)),

@@ -16,12 +16,14 @@
 //! A torque and the speed of the same wheel convert alike (the sign and the order
 //! preserve the power `τ·θ̇`).
 
+use crate::math::Real;
+
 use crate::dynamics::{generalised_force, wheel_speeds, State, Vec3, Wheels, WHEEL_SX, WHEEL_SY};
 use crate::params::RobotParams;
 
 /// The sign that makes a positive spin of fmwr's wheel `i` drive the robot forward:
 /// `-1` for the right wheels (`y = −b`), `+1` for the left ones.
-pub const FORWARD_SIGN: [f64; 4] = WHEEL_SY;
+pub const FORWARD_SIGN: [Real; 4] = WHEEL_SY;
 
 /// Position name of fmwr's wheel `i` (0-based), from its signs in [`WHEEL_SX`], [`WHEEL_SY`].
 pub const fn wheel_name(i: usize) -> &'static str {
@@ -86,7 +88,7 @@ pub fn wheel_speeds_of(params: &RobotParams, x: &State) -> Wheels {
 /// The inertial velocity `(ẋ, ẏ, φ̇)` whose wheel speeds are `w` (fmwr's order and
 /// signs) at heading `phi`: `q̇ = (B Bᵀ)⁻¹ B θ̇ = (r²/4) diag(1, 1, 1/L²) B θ̇` — the
 /// odometry of rolling wheels (least squares when the four speeds disagree).
-pub fn velocity_of_wheel_speeds(params: &RobotParams, phi: f64, w: &Wheels) -> Vec3 {
+pub fn velocity_of_wheel_speeds(params: &RobotParams, phi: Real, w: &Wheels) -> Vec3 {
     let (r, l) = (params.r, params.L());
     let f = generalised_force(phi, r, l, w) * (r * r / 4.0);
     Vec3::new(f[0], f[1], f[2] / (l * l))

@@ -1,5 +1,7 @@
 //! The one error type of the core; the bindings map it to Python exceptions.
 
+use crate::math::Real;
+
 use core::fmt;
 
 /// Everything the core can refuse or detect.
@@ -10,7 +12,7 @@ pub enum Error {
         /// field name as the user spells it
         name: &'static str,
         /// the offending value (NaN where it was not a number)
-        value: f64,
+        value: Real,
         /// the valid range, in words
         expected: &'static str,
     },
@@ -19,32 +21,32 @@ pub enum Error {
         /// time (s) at which it was found
         t: f64,
         /// COM x (m)
-        cx: f64,
+        cx: Real,
         /// COM y (m)
-        cy: f64,
+        cy: Real,
         /// half wheelbase a (m)
-        a: f64,
+        a: Real,
         /// half track b (m)
-        b: f64,
+        b: Real,
     },
     /// A COM profile can leave the support rectangle (checked before a run from
     /// the profile's bound `|offset| + Σ|amplitude|`, or its largest sample).
     ComProfileOutsideFootprint {
         /// bound of |cx(t)| (m)
-        cx_bound: f64,
+        cx_bound: Real,
         /// bound of |cy(t)| (m)
-        cy_bound: f64,
+        cy_bound: Real,
         /// half wheelbase a (m)
-        a: f64,
+        a: Real,
         /// half track b (m)
-        b: f64,
+        b: Real,
     },
     /// The mass profile made the body mass non-positive.
     NonPositiveMass {
         /// time (s)
         t: f64,
         /// body mass (kg)
-        mb: f64,
+        mb: Real,
     },
     /// A field given a value of the wrong kind (a name where a number belongs …).
     WrongType {
@@ -89,11 +91,11 @@ pub enum Error {
         /// what is counted ("recorded samples")
         what: &'static str,
         /// how many the input asks for
-        count: f64,
+        count: Real,
         /// the most allowed (∞ when the allocator itself refused)
-        max: f64,
+        max: Real,
         /// bytes it would take
-        bytes: f64,
+        bytes: Real,
         /// how to stay within it, in words
         hint: &'static str,
     },
@@ -206,7 +208,7 @@ pub fn runaway_bound(quantity: &str) -> Option<&'static str> {
 }
 
 /// Check `value` is finite and `> 0`.
-pub fn positive(name: &'static str, value: f64) -> Result<(), Error> {
+pub fn positive(name: &'static str, value: Real) -> Result<(), Error> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
@@ -219,7 +221,7 @@ pub fn positive(name: &'static str, value: f64) -> Result<(), Error> {
 }
 
 /// Check `value` is finite and `>= 0`.
-pub fn non_negative(name: &'static str, value: f64) -> Result<(), Error> {
+pub fn non_negative(name: &'static str, value: Real) -> Result<(), Error> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
@@ -232,7 +234,7 @@ pub fn non_negative(name: &'static str, value: f64) -> Result<(), Error> {
 }
 
 /// Check `value` is finite.
-pub fn finite(name: &'static str, value: f64) -> Result<(), Error> {
+pub fn finite(name: &'static str, value: Real) -> Result<(), Error> {
     if value.is_finite() {
         Ok(())
     } else {
@@ -247,9 +249,9 @@ pub fn finite(name: &'static str, value: f64) -> Result<(), Error> {
 /// Check `lo <= value <= hi`.
 pub fn within(
     name: &'static str,
-    value: f64,
-    lo: f64,
-    hi: f64,
+    value: Real,
+    lo: Real,
+    hi: Real,
     expected: &'static str,
 ) -> Result<(), Error> {
     if value.is_finite() && value >= lo && value <= hi {

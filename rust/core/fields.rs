@@ -15,6 +15,8 @@
 //! assert!(p.set("mass", Value::Real(1.0)).is_err());
 //! ```
 
+use crate::math::Real;
+
 use crate::error::Error;
 use nalgebra::SVector;
 
@@ -22,19 +24,19 @@ use nalgebra::SVector;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Value<'a> {
     /// a real number
-    Real(f64),
+    Real(Real),
     /// a flag
     Bool(bool),
     /// an integer
     Int(i64),
     /// several reals (a vector field)
-    Reals(&'a [f64]),
+    Reals(&'a [Real]),
     /// a name (an enum field)
     Name(&'a str),
     /// nothing (an optional field left unset, e.g. no torque limit)
     Null,
     /// a pair of weight vectors `(Ŵc, Ŵa)`
-    WeightPair(&'a [f64], &'a [f64]),
+    WeightPair(&'a [Real], &'a [Real]),
 }
 
 /// What a field accepts, so a binding knows how to read it from its own types.
@@ -131,7 +133,7 @@ fn wrong(key: &'static str, kind: FieldKind) -> Error {
     }
 }
 
-impl FieldValue for f64 {
+impl FieldValue for Real {
     const KIND: FieldKind = FieldKind::Real;
     fn to_value(&self) -> Value<'_> {
         Value::Real(*self)
@@ -167,7 +169,7 @@ impl FieldValue for usize {
             Value::Int(n) if n >= 0 => Ok(n as usize),
             Value::Int(n) => Err(Error::InvalidParameter {
                 name: key,
-                value: n as f64,
+                value: n as Real,
                 expected: "an integer >= 0",
             }),
             _ => Err(wrong(key, Self::KIND)),
@@ -176,7 +178,7 @@ impl FieldValue for usize {
 }
 
 /// `N` reals from `Reals` of length `N`, or one `Real` broadcast.
-fn reals<const N: usize>(key: &'static str, v: Value<'_>) -> Result<[f64; N], Error> {
+fn reals<const N: usize>(key: &'static str, v: Value<'_>) -> Result<[Real; N], Error> {
     match v {
         Value::Real(x) => Ok([x; N]),
         Value::Reals(s) if s.len() == N => {
@@ -193,7 +195,7 @@ fn reals<const N: usize>(key: &'static str, v: Value<'_>) -> Result<[f64; N], Er
     }
 }
 
-impl<const N: usize> FieldValue for [f64; N] {
+impl<const N: usize> FieldValue for [Real; N] {
     const KIND: FieldKind = FieldKind::Reals { len: N };
     fn to_value(&self) -> Value<'_> {
         Value::Reals(self)
@@ -204,7 +206,7 @@ impl<const N: usize> FieldValue for [f64; N] {
 }
 
 // `Vec3`, `Wheels` and `State` are `SVector`s.
-impl<const N: usize> FieldValue for SVector<f64, N> {
+impl<const N: usize> FieldValue for SVector<Real, N> {
     const KIND: FieldKind = FieldKind::Reals { len: N };
     fn to_value(&self) -> Value<'_> {
         Value::Reals(self.as_slice())
@@ -238,7 +240,7 @@ pub fn check_count(
     match *v {
         Value::Int(n) if n < 0 || n as u64 > max => Err(Error::InvalidParameter {
             name: key,
-            value: n as f64,
+            value: n as Real,
             expected,
         }),
         _ => Ok(()),

@@ -19,6 +19,8 @@
 //! robot depends only on its own data, so the results are the same bits for any
 //! thread count (docs/gym.md; docs/decisions.md, decisions 76–80).
 
+use crate::math::Real;
+
 use crate::controller::{AcGains, ControllerSpec};
 use crate::dynamics::{State, Wheels};
 use crate::error::Error;
@@ -40,19 +42,19 @@ pub const MAX_HISTORY: usize = 64;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EnvConfig {
     /// `τmax` (N·m): the action scale and the clip of the total torque
-    pub torque_limit: f64,
+    pub torque_limit: Real,
     /// residual mode: the residual is `residual_scale · τmax · a`
-    pub residual_scale: f64,
+    pub residual_scale: Real,
     /// plant steps per environment step (the action is held over them)
     pub frame_skip: usize,
     /// environment steps before truncation (0: the scenario's duration)
     pub episode_steps: usize,
     /// position error `‖(ex, ey)‖` (m) beyond which an episode terminates
-    pub error_bound: f64,
+    pub error_bound: Real,
     /// diagonal of `Q` on `e = x − xr` in the reward
-    pub Q: [f64; 6],
+    pub Q: [Real; 6],
     /// `R` on the wheel torques in the reward (`R I4`)
-    pub R: f64,
+    pub R: Real,
     /// append the privileged entries (COM, mass, slip) to the observation
     pub privileged: bool,
     /// observations stacked, newest first (1: none)
@@ -75,10 +77,10 @@ crate::fields!(EnvConfig, "EnvConfig" {
 /// RISE-based controllers command in Case 1 and Case 2 (51 N·m, `rise_ac` at the start
 /// of Case 1, from the initial error of eq. (54)), so the residual with a zero action is
 /// the base controller's closed loop (decision 77).
-pub const DEFAULT_TORQUE_LIMIT: f64 = 60.0;
+pub const DEFAULT_TORQUE_LIMIT: Real = 60.0;
 /// Default position error that ends an episode (m): twice the initial error of the
 /// paper's cases (1.58 m), which every controller that runs them stays under.
-pub const DEFAULT_ERROR_BOUND: f64 = 3.0;
+pub const DEFAULT_ERROR_BOUND: Real = 3.0;
 
 impl Default for EnvConfig {
     fn default() -> Self {
@@ -117,7 +119,7 @@ impl EnvConfig {
         if self.frame_skip == 0 || self.frame_skip > 1_000_000 {
             return bad(
                 "frame_skip",
-                self.frame_skip as f64,
+                self.frame_skip as Real,
                 "an integer in [1, 1000000]",
             );
         }
@@ -125,13 +127,13 @@ impl EnvConfig {
             return bad("error_bound", self.error_bound, "> 0 m (inf for none)");
         }
         if self.Q.iter().any(|q| !(q.is_finite() && *q >= 0.0)) {
-            return bad("Q", f64::NAN, "6 finite numbers >= 0");
+            return bad("Q", Real::NAN, "6 finite numbers >= 0");
         }
         if !(self.R.is_finite() && self.R >= 0.0) {
             return bad("R", self.R, "finite and >= 0");
         }
         if self.history == 0 || self.history > MAX_HISTORY {
-            return bad("history", self.history as f64, "an integer in [1, 64]");
+            return bad("history", self.history as Real, "an integer in [1, 64]");
         }
         Ok(())
     }
@@ -160,13 +162,13 @@ pub enum Ending {
 pub struct Env {
     plant: OwnedPlant,
     base: Option<OwnedController>,
-    torque_limit: f64,
+    torque_limit: Real,
     /// the plant's step (s)
-    dt: f64,
+    dt: Real,
     episode_steps: usize,
     steps: usize,
     /// the last `history` base observations, newest first
-    history: Vec<f64>,
+    history: Vec<Real>,
     /// torques of the last plant step
     tau: Wheels,
     ending: Ending,
@@ -184,10 +186,10 @@ fn reference_at(scn: &OwnedScenario, t: f64) -> RefSample {
 /// The base observation of state `x` against reference `r`: vectors of the inertial
 /// frame rotated into the body frame of `x` (the policy sees its own robot's frame, so
 /// a learned correction does not depend on where on the path the robot is).
-pub fn observe(x: &State, r: &RefSample, out: &mut [f64; BASE_OBS]) {
+pub fn observe(x: &State, r: &RefSample, out: &mut [Real; BASE_OBS]) {
     let (s, c) = x[2].sin_cos();
     // Rᵀ(φ) v: inertial → body
-    let body = |vx: f64, vy: f64| (c * vx + s * vy, -s * vx + c * vy);
+    let body = |vx: Real, vy: Real| (c * vx + s * vy, -s * vx + c * vy);
     let e = r.error_of(x);
     let (ex, ey) = body(e[0], e[1]);
     let (edx, edy) = body(e[3], e[4]);
@@ -206,7 +208,7 @@ impl Env {
         plant: OwnedPlant,
         base: Option<OwnedController>,
         cfg: &EnvConfig,
-        torque_limit: f64,
+        torque_limit: Real,
     ) -> Result<Self, Error> {
         cfg.validate()?;
         EnvConfig {
@@ -242,7 +244,7 @@ impl Env {
         seed: u64,
         base: Option<&ControllerSpec>,
         cfg: &EnvConfig,
-        torque_limit: f64,
+        torque_limit: Real,
     ) -> Result<Self, Error> {
         let view = scn.view();
         // The env steps the base controller every plant step on the true state (its
@@ -282,7 +284,7 @@ impl Env {
         Ok(())
     }
 
-    fn base_obs(&self) -> [f64; BASE_OBS] {
+    fn base_obs(&self) -> [Real; BASE_OBS] {
         let mut o = [0.0; BASE_OBS];
         let r = reference_at(self.plant.scenario(), self.plant.t());
         observe(self.plant.x(), &r, &mut o);
@@ -314,7 +316,7 @@ impl Env {
 
     /// One environment step under action `a` (4 entries, clipped to [−1, 1]); returns
     /// the reward. After an ending, [`Env::reset`] before stepping on.
-    pub fn step(&mut self, a: &[f64], cfg: &EnvConfig) -> f64 {
+    pub fn step(&mut self, a: &[Real], cfg: &EnvConfig) -> Real {
         let mut act = [0.0; 4];
         for (o, v) in act.iter_mut().zip(a) {
             // NaN counts as 0: a policy's NaN must not reach the plant
@@ -410,7 +412,7 @@ impl Env {
     }
 
     /// The robot's torque limit (N·m).
-    pub fn torque_limit(&self) -> f64 {
+    pub fn torque_limit(&self) -> Real {
         self.torque_limit
     }
 }
@@ -418,7 +420,7 @@ impl Env {
 /// What one batch step wrote per robot.
 #[derive(Debug, Clone, Copy, Default)]
 struct Outcome {
-    reward: f64,
+    reward: Real,
     terminated: bool,
     truncated: bool,
 }
@@ -480,7 +482,7 @@ impl BatchEnv {
         } else {
             Err(Error::InvalidParameter {
                 name: "index",
-                value: i as f64,
+                value: i as Real,
                 expected: "a robot index in [0, num_envs)",
             })
         }
@@ -517,10 +519,10 @@ impl BatchEnv {
     #[allow(clippy::too_many_arguments)]
     pub fn step(
         &mut self,
-        actions: &[f64],
+        actions: &[Real],
         skip: &[bool],
         obs: &mut [f32],
-        reward: &mut [f64],
+        reward: &mut [Real],
         terminated: &mut [bool],
         truncated: &mut [bool],
     ) -> Result<(), Error> {
@@ -624,8 +626,8 @@ mod tests {
         let (mut a, mut b) = (make(1), make(2));
         let n = a.len();
         let w = cfg.obs_len();
-        let acts: Vec<f64> = (0..n * 4)
-            .map(|j| ((j * 37) % 11) as f64 / 5.0 - 1.0)
+        let acts: Vec<Real> = (0..n * 4)
+            .map(|j| ((j * 37) % 11) as Real / 5.0 - 1.0)
             .collect();
         let mut outs = [
             (vec![0f32; n * w], vec![0.0; n]),
@@ -678,7 +680,7 @@ mod tests {
             },
             EnvConfig { history: 0, ..cfg },
             EnvConfig {
-                torque_limit: f64::NAN,
+                torque_limit: Real::NAN,
                 ..cfg
             },
             EnvConfig {

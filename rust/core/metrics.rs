@@ -8,13 +8,15 @@
 //! * weight errors `‖Ŵ − W*‖/‖W*‖`, final, and the times after which they stay
 //!   below 5 % and 1 %.
 
+use crate::math::{at, Real};
+
 use crate::basis::Weights;
 use crate::controller::StepInfo;
 
 /// Time from which the error counts as steady (s; docs/decisions.md, decision 43).
-pub const T_STEADY: f64 = 20.0;
+pub const T_STEADY: Real = 20.0;
 /// Band of the settle time (fraction of the final norm).
-pub const SETTLE_BAND: f64 = 0.05;
+pub const SETTLE_BAND: Real = 0.05;
 /// Most entries the weight trace of the settle time keeps (344 B each, so about
 /// 5.6 MB): past it the trace is thinned to every other entry and its spacing
 /// doubled, so a run of any length accumulates its metrics in fixed memory
@@ -25,7 +27,7 @@ pub const CHANNELS: [&str; 3] = ["x", "y", "phi"];
 
 /// Time from which a run of `duration` seconds counts as steady: [`T_STEADY`]
 /// if the run is longer, else its start (a short run is all transient or all steady).
-pub fn steady_start(duration: f64) -> f64 {
+pub fn steady_start(duration: Real) -> Real {
     if duration > T_STEADY {
         T_STEADY
     } else {
@@ -37,9 +39,9 @@ pub fn steady_start(duration: f64) -> f64 {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Metric {
     /// one value per channel of [`CHANNELS`]
-    Channels([f64; 3]),
+    Channels([Real; 3]),
     /// one value
-    Scalar(f64),
+    Scalar(Real),
 }
 
 /// The table of the metrics a run reports, in column order: generates
@@ -93,58 +95,58 @@ metric_table! {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Metrics {
     /// RMSE of x, y (m) and φ (rad) over the run
-    pub rmse: [f64; 3],
+    pub rmse: [Real; 3],
     /// RMSE over t ≥ 20 s (over the whole run if it is shorter)
-    pub rmse_steady: [f64; 3],
+    pub rmse_steady: [Real; 3],
     /// max |error| over the run
-    pub max_error: [f64; 3],
+    pub max_error: [Real; 3],
     /// max |error| over t ≥ 20 s
-    pub max_error_steady: [f64; 3],
+    pub max_error_steady: [Real; 3],
     /// ∫ Σ|τi| dt (N·m·s)
-    pub effort: f64,
+    pub effort: Real,
     /// ∫ ‖τ‖₂ dt (N·m·s)
-    pub effort_l2: f64,
+    pub effort_l2: Real,
     /// max |τi| (N·m)
-    pub peak_torque: f64,
+    pub peak_torque: Real,
     /// time after which the weights stay within 5 % of their final value (s)
-    pub weight_settle_time: f64,
+    pub weight_settle_time: Real,
     /// final ‖Ŵc − W*‖/‖W*‖
-    pub critic_error: f64,
+    pub critic_error: Real,
     /// final ‖Ŵa − W*‖/‖W*‖
-    pub actor_error: f64,
+    pub actor_error: Real,
     /// time after which the critic error stays below 5 % (s; ∞ if it ends above)
-    pub critic_below_5pct: f64,
+    pub critic_below_5pct: Real,
     /// … below 1 %
-    pub critic_below_1pct: f64,
+    pub critic_below_1pct: Real,
     /// time after which the actor error stays below 5 %
-    pub actor_below_5pct: f64,
+    pub actor_below_5pct: Real,
     /// … below 1 %
-    pub actor_below_1pct: f64,
+    pub actor_below_1pct: Real,
     /// actor updates refused by the guard
-    pub guard_rejections: f64,
+    pub guard_rejections: Real,
     /// number of samples (not among [`Metrics::NAMES`]: it follows from the scenario)
-    pub samples: f64,
+    pub samples: Real,
 }
 
 /// Running sums.
 #[derive(Debug, Clone)]
 pub struct MetricsAccumulator {
-    dt: f64,
-    t_steady: f64,
+    dt: Real,
+    t_steady: Real,
     n: usize,
-    sq: [f64; 3],
-    sq_steady: [f64; 3],
+    sq: [Real; 3],
+    sq_steady: [Real; 3],
     n_steady: usize,
-    max: [f64; 3],
-    max_steady: [f64; 3],
-    effort: f64,
-    effort_l2: f64,
-    peak: f64,
-    peak_before_last: f64,
+    max: [Real; 3],
+    max_steady: [Real; 3],
+    effort: Real,
+    effort_l2: Real,
+    peak: Real,
+    peak_before_last: Real,
     W_star: Option<Weights>,
-    last_above: [f64; 4],
-    final_err: [f64; 2],
-    trace: Vec<(f64, Weights, Weights)>,
+    last_above: [Real; 4],
+    final_err: [Real; 2],
+    trace: Vec<(Real, Weights, Weights)>,
     decimate: usize,
     rejections: usize,
     has_w: bool,
@@ -152,8 +154,8 @@ pub struct MetricsAccumulator {
 
 impl MetricsAccumulator {
     /// For a run of `n` steps of `dt`.
-    pub fn new(n: usize, dt: f64, W_star: Option<Weights>, has_w: bool) -> Self {
-        let duration = n as f64 * dt;
+    pub fn new(n: usize, dt: Real, W_star: Option<Weights>, has_w: bool) -> Self {
+        let duration = n as Real * dt;
         let decimate = ((0.01 / dt).round() as usize).max(1);
         Self {
             dt,
@@ -170,7 +172,7 @@ impl MetricsAccumulator {
             peak_before_last: 0.0,
             W_star,
             last_above: [0.0; 4],
-            final_err: [f64::NAN; 2],
+            final_err: [Real::NAN; 2],
             trace: if has_w {
                 Vec::with_capacity((n / decimate + 2).min(MAX_TRACE))
             } else {
@@ -185,6 +187,7 @@ impl MetricsAccumulator {
     /// Add sample k (at time t).
     #[inline]
     pub fn push(&mut self, t: f64, info: &StepInfo, weights: Option<(&Weights, &Weights)>) {
+        let t = at(t);
         let k = self.n;
         self.n += 1;
         let steady = t >= self.t_steady - 1e-12;
@@ -246,7 +249,7 @@ impl MetricsAccumulator {
     }
 
     /// Undo the effort of the final sample (its torque is not applied over a step).
-    fn final_effort(&self, last: Option<&StepInfo>) -> (f64, f64) {
+    fn final_effort(&self, last: Option<&StepInfo>) -> (Real, Real) {
         match last {
             Some(i) => (
                 self.effort - i.tau.abs().sum() * self.dt,
@@ -264,20 +267,20 @@ impl MetricsAccumulator {
     /// The metrics, excluding the effort of `last` (the sample at t = T).
     pub fn finish_with_last(self, last: Option<&StepInfo>) -> Metrics {
         let (effort, effort_l2) = self.final_effort(last);
-        let n = self.n.max(1) as f64;
-        let ns = self.n_steady.max(1) as f64;
-        let nan = f64::NAN;
+        let n = self.n.max(1) as Real;
+        let ns = self.n_steady.max(1) as Real;
+        let nan = Real::NAN;
         let settle = if self.has_w {
             settle_time(&self.trace)
         } else {
             nan
         };
-        let end = self.n as f64 * self.dt;
-        let below = |v: f64| {
+        let end = self.n as Real * self.dt;
+        let below = |v: Real| {
             if self.W_star.is_none() {
                 nan
             } else if v > end - 0.5 * self.dt {
-                f64::INFINITY
+                Real::INFINITY
             } else {
                 v
             }
@@ -301,17 +304,17 @@ impl MetricsAccumulator {
             critic_below_1pct: below(self.last_above[1]),
             actor_below_5pct: below(self.last_above[2]),
             actor_below_1pct: below(self.last_above[3]),
-            guard_rejections: self.rejections as f64,
-            samples: self.n as f64,
+            guard_rejections: self.rejections as Real,
+            samples: self.n as Real,
         }
     }
 }
 
 /// First trace time after which both weight vectors stay within
 /// [`SETTLE_BAND`] of their final norm around their final value.
-fn settle_time(trace: &[(f64, Weights, Weights)]) -> f64 {
+fn settle_time(trace: &[(Real, Weights, Weights)]) -> Real {
     let Some((_, wc_end, wa_end)) = trace.last() else {
-        return f64::NAN;
+        return Real::NAN;
     };
     let tol_c = SETTLE_BAND * wc_end.norm().max(1e-12);
     let tol_a = SETTLE_BAND * wa_end.norm().max(1e-12);
@@ -330,11 +333,11 @@ mod tests {
     use super::*;
 
     /// A run of `n` steps whose weights move until `t_move` and then stay put.
-    fn settle_of(n: usize, dt: f64, t_move: f64) -> (f64, usize) {
+    fn settle_of(n: usize, dt: Real, t_move: Real) -> (Real, usize) {
         let mut acc = MetricsAccumulator::new(n, dt, None, true);
         let info = StepInfo::default();
         for k in 0..=n {
-            let t = k as f64 * dt;
+            let t = k as Real * dt;
             let w = Weights::repeat(1.0 + t.min(t_move));
             acc.push(t, &info, Some((&w, &w)));
         }

@@ -1,5 +1,7 @@
 //! Robot parameters (Section 4.1 of the paper as defaults).
 
+use crate::math::Real;
+
 use crate::error::{positive, Error};
 
 crate::named_enum! {
@@ -16,21 +18,21 @@ crate::named_enum! {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RobotParams {
     /// body mass mb (kg)
-    pub mb: f64,
+    pub mb: Real,
     /// mass of one wheel mw (kg)
-    pub mw: f64,
+    pub mw: Real,
     /// half wheelbase a (m): wheels at x = ±a
-    pub a: f64,
+    pub a: Real,
     /// half track b (m): wheels at y = ±b
-    pub b: f64,
+    pub b: Real,
     /// wheel radius r (m)
-    pub r: f64,
+    pub r: Real,
     /// body yaw inertia about its COM, Ib (kg·m²)
-    pub Ib: f64,
+    pub Ib: Real,
     /// wheel spin inertia Iw (kg·m²)
-    pub Iw: f64,
+    pub Iw: Real,
     /// gravity g (m/s²)
-    pub g: f64,
+    pub g: Real,
     /// which m33
     pub m33: InertiaModel,
 }
@@ -79,19 +81,19 @@ impl RobotParams {
 
     /// Yaw lever arm `L = a + b` (= `√2 l sin(π/4 − α)` of eq. 6, docs/decisions.md, decision 2).
     #[inline]
-    pub fn L(&self) -> f64 {
+    pub fn L(&self) -> Real {
         self.a + self.b
     }
 
     /// Translational inertia `m11 = m22 = mb + 4 (mw + Iw/r²)` for body mass `mb`.
     #[inline]
-    pub fn m11(&self, mb: f64) -> f64 {
+    pub fn m11(&self, mb: Real) -> Real {
         mb + 4.0 * (self.mw + self.Iw / (self.r * self.r))
     }
 
     /// Yaw inertia `m33` for body mass `mb` and squared COM offset `c2 = |c|²`.
     #[inline]
-    pub fn m33(&self, mb: f64, c2: f64) -> f64 {
+    pub fn m33(&self, mb: Real, c2: Real) -> Real {
         let L = self.L();
         let spin = 4.0 * self.Iw / (self.r * self.r) * L * L;
         match self.m33 {

@@ -1,6 +1,8 @@
 //! The plant: eq. (4) with the wheel–ground model, integrated by fixed-step RK4
 //! with the wheel torques held over each step.
 
+use crate::math::Real;
+
 use crate::dynamics::{
     com_motion, coriolis, generalised_force, generalised_force_rot, wheel_speeds_rot, MassMatrix,
     Rot, State, Vec2, Vec3, Wheels,
@@ -41,14 +43,14 @@ pub struct Exo {
     /// its acceleration (m/s²)
     pub cdd: Vec2,
     /// body mass incl. payload (kg)
-    pub mb: f64,
+    pub mb: Real,
     /// slip level ρ0(t)
-    pub rho0: f64,
+    pub rho0: Real,
 }
 
 impl Exo {
     /// A fixed COM, no slip.
-    pub fn fixed_com(cx: f64, cy: f64, mb: f64) -> Self {
+    pub fn fixed_com(cx: Real, cy: Real, mb: Real) -> Self {
         Self {
             c: Vec2::new(cx, cy),
             cd: Vec2::zeros(),
@@ -184,7 +186,7 @@ impl Plant {
         tau: &Wheels,
         tau_ext: &Wheels,
         exo: [&Exo; 3],
-        dt: f64,
+        dt: Real,
     ) -> State {
         let h2 = 0.5 * dt;
         let k1 = self.deriv(x, tau, tau_ext, exo[0]);
@@ -203,18 +205,18 @@ impl Plant {
     }
 
     /// Kinetic energy `½ q̇ᵀ M q̇` (J).
-    pub fn kinetic_energy(&self, x: &State, exo: &Exo) -> f64 {
+    pub fn kinetic_energy(&self, x: &State, exo: &Exo) -> Real {
         let qd = Vec3::new(x[3], x[4], x[5]);
         0.5 * qd.dot(&MassMatrix::new(&self.cfg.params, x[2], &exo.c, exo.mb).mul(&qd))
     }
 }
 
 trait AbsLt {
-    fn abs_lt(self, bound: f64) -> bool;
+    fn abs_lt(self, bound: Real) -> bool;
 }
-impl AbsLt for f64 {
+impl AbsLt for Real {
     #[inline]
-    fn abs_lt(self, bound: f64) -> bool {
+    fn abs_lt(self, bound: Real) -> bool {
         self > -bound && self < bound
     }
 }

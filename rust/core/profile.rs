@@ -1,6 +1,8 @@
 //! Exogenous signals of time with their first two derivatives: the COM path,
 //! the body mass and the slip level. Heap-free: samples are borrowed slices.
 
+use crate::math::{angle, at, wide, Real};
+
 use crate::error::{finite, Error};
 use crate::math::{abs, sincos};
 
@@ -23,11 +25,11 @@ crate::named_enum! {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Sine {
     /// amplitude
-    pub amp: f64,
+    pub amp: Real,
     /// angular frequency (rad/s)
-    pub omega: f64,
+    pub omega: Real,
     /// phase (rad)
-    pub phase: f64,
+    pub phase: Real,
 }
 
 /// A scalar signal `s(t)` with `ṡ`, `s̈`.
@@ -36,7 +38,7 @@ pub enum Signal<'a> {
     /// `offset + Σ amp sin(ω t + phase)`.
     Sines {
         /// constant part
-        offset: f64,
+        offset: Real,
         /// the terms; only the first `n` are used
         terms: [Sine; MAX_TERMS],
         /// number of terms in use
@@ -46,9 +48,9 @@ pub enum Signal<'a> {
     /// so that `ṡ` is continuous; held constant outside the grid.
     Samples {
         /// sample times (s), strictly increasing, at least 2
-        t: &'a [f64],
+        t: &'a [Real],
         /// sample values, same length as `t`
-        v: &'a [f64],
+        v: &'a [Real],
     },
 }
 
@@ -56,16 +58,16 @@ pub enum Signal<'a> {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Value3 {
     /// s
-    pub v: f64,
+    pub v: Real,
     /// ds/dt
-    pub d: f64,
+    pub d: Real,
     /// d²s/dt²
-    pub dd: f64,
+    pub dd: Real,
 }
 
 impl<'a> Signal<'a> {
     /// A constant.
-    pub const fn constant(v: f64) -> Self {
+    pub const fn constant(v: Real) -> Self {
         Signal::Sines {
             offset: v,
             terms: [Sine {
@@ -78,11 +80,11 @@ impl<'a> Signal<'a> {
     }
 
     /// `offset + Σ terms` (at most [`MAX_TERMS`]; extra terms are an error).
-    pub fn sines(name: &'static str, offset: f64, terms: &[Sine]) -> Result<Self, Error> {
+    pub fn sines(name: &'static str, offset: Real, terms: &[Sine]) -> Result<Self, Error> {
         if terms.len() > MAX_TERMS {
             return Err(Error::InvalidParameter {
                 name,
-                value: terms.len() as f64,
+                value: terms.len() as Real,
                 expected: "at most 8 sinusoidal terms",
             });
         }
@@ -102,11 +104,11 @@ impl<'a> Signal<'a> {
     }
 
     /// Samples on a time grid (validated: ≥ 2 points, increasing, finite, equal lengths).
-    pub fn samples(name: &'static str, t: &'a [f64], v: &'a [f64]) -> Result<Self, Error> {
+    pub fn samples(name: &'static str, t: &'a [Real], v: &'a [Real]) -> Result<Self, Error> {
         if t.len() < 2 || t.len() != v.len() {
             return Err(Error::InvalidParameter {
                 name,
-                value: t.len() as f64,
+                value: t.len() as Real,
                 expected: "sampled on at least 2 times, with as many values as times",
             });
         }
@@ -148,10 +150,10 @@ impl<'a> Signal<'a> {
     }
 
     /// An upper bound of `|s(t)|` over all t (exact for constants).
-    pub fn bound(&self) -> f64 {
+    pub fn bound(&self) -> Real {
         match self {
             Signal::Sines { offset, terms, n } => {
-                abs(*offset) + terms[..*n].iter().map(|s| abs(s.amp)).sum::<f64>()
+                abs(*offset) + terms[..*n].iter().map(|s| abs(s.amp)).sum::<Real>()
             }
             Signal::Samples { v, .. } => v
                 .iter()
@@ -160,14 +162,14 @@ impl<'a> Signal<'a> {
     }
 
     /// A lower bound of `s(t)` over all t (exact for constants).
-    pub fn lower_bound(&self) -> f64 {
+    pub fn lower_bound(&self) -> Real {
         match self {
             Signal::Sines { offset, terms, n } => {
-                *offset - terms[..*n].iter().map(|s| abs(s.amp)).sum::<f64>()
+                *offset - terms[..*n].iter().map(|s| abs(s.amp)).sum::<Real>()
             }
             Signal::Samples { v, .. } => v
                 .iter()
-                .fold(f64::INFINITY, |m, x| if *x < m { *x } else { m }),
+                .fold(Real::INFINITY, |m, x| if *x < m { *x } else { m }),
         }
     }
 
@@ -181,7 +183,7 @@ impl<'a> Signal<'a> {
                     dd: 0.0,
                 };
                 for s in terms.iter().take(*n) {
-                    let (sn, cs) = sincos(s.omega * time + s.phase);
+                    let (sn, cs) = sincos(angle(wide(s.omega) * time + wide(s.phase)));
                     out.v += s.amp * sn;
                     out.d += s.amp * s.omega * cs;
                     out.dd -= s.amp * s.omega * s.omega * sn;
@@ -194,12 +196,14 @@ impl<'a> Signal<'a> {
 }
 
 /// Cubic Hermite interpolation with Catmull–Rom tangents on a non-uniform grid.
-fn catmull_rom(t: &[f64], v: &[f64], time: f64) -> Value3 {
+fn catmull_rom(t: &[Real], v: &[Real], time: f64) -> Value3 {
+    // Sampled times are reals: interpolate in the samples' precision.
+    let time = at(time);
     // Indexing through `get` (NaN past the end) keeps bounds-check panics out of the
     // controller step in firmware: a validated signal (at least two increasing samples,
     // as many values as times) never reaches the fallback (docs/decisions.md, decision 88).
-    let ti = |i: usize| t.get(i).copied().unwrap_or(f64::NAN);
-    let vi = |i: usize| v.get(i).copied().unwrap_or(f64::NAN);
+    let ti = |i: usize| t.get(i).copied().unwrap_or(Real::NAN);
+    let vi = |i: usize| v.get(i).copied().unwrap_or(Real::NAN);
     let n = t.len().min(v.len());
     if n < 2 || time <= ti(0) {
         return Value3 {
@@ -224,7 +228,7 @@ fn catmull_rom(t: &[f64], v: &[f64], time: f64) -> Value3 {
         Ok(i) => i.min(n - 2),
         Err(i) => i.saturating_sub(1),
     };
-    let tangent = |i: usize| -> f64 {
+    let tangent = |i: usize| -> Real {
         if i == 0 {
             (vi(1) - vi(0)) / (ti(1) - ti(0))
         } else if i == n - 1 {
@@ -276,7 +280,7 @@ pub struct GridSignal<'a> {
 
 impl<'a> GridSignal<'a> {
     /// Start at `t = 0` with spacing `h`.
-    pub fn new(signal: Signal<'a>, h: f64) -> Self {
+    pub fn new(signal: Signal<'a>, h: Real) -> Self {
         Self {
             grid: Grid::new(&signal, h),
             signal,
@@ -296,15 +300,15 @@ impl<'a> GridSignal<'a> {
 /// ([`crate::scenario::ScenarioPlantState`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Grid {
-    h: f64,
+    h: Real,
     j: u64,
-    phasor: [(f64, f64); MAX_TERMS],
-    rotation: [(f64, f64); MAX_TERMS],
+    phasor: [(Real, Real); MAX_TERMS],
+    rotation: [(Real, Real); MAX_TERMS],
 }
 
 impl Grid {
     /// Start at `t = 0` with spacing `h`, for `signal`.
-    pub fn new(signal: &Signal<'_>, h: f64) -> Self {
+    pub fn new(signal: &Signal<'_>, h: Real) -> Self {
         let mut rotation = [(0.0, 1.0); MAX_TERMS];
         if let Signal::Sines { terms, n, .. } = signal {
             for (r, s) in rotation.iter_mut().zip(&terms[..*n]) {
@@ -326,9 +330,9 @@ impl Grid {
         let j = self.j;
         self.j += 1;
         let Signal::Sines { offset, terms, n } = signal else {
-            return signal.eval(j as f64 * self.h);
+            return signal.eval(j as f64 * wide(self.h));
         };
-        let time = j as f64 * self.h;
+        let time = j as f64 * wide(self.h);
         let anchor = j.is_multiple_of(ANCHOR_EVERY);
         let mut out = Value3 {
             v: *offset,
@@ -341,7 +345,7 @@ impl Grid {
             .zip(&self.rotation)
         {
             let (sn, cs) = if anchor {
-                sincos(s.omega * time + s.phase)
+                sincos(angle(wide(s.omega) * time + wide(s.phase)))
             } else {
                 let (ps, pc) = *phasor;
                 (ps * rc + pc * rs, pc * rc - ps * rs)
@@ -359,23 +363,23 @@ impl Grid {
 impl crate::checkpoint::Checkpoint for Grid {
     fn save(&self, w: &mut crate::checkpoint::Writer) {
         w.tag("grid");
-        w.f64(self.h);
+        w.f64(wide(self.h));
         w.u64(self.j);
         for (s, c) in self.phasor.iter().chain(&self.rotation) {
-            w.f64(*s);
-            w.f64(*c);
+            w.f64(wide(*s));
+            w.f64(wide(*c));
         }
     }
     fn load(&mut self, r: &mut crate::checkpoint::Reader<'_>) -> Result<(), crate::Error> {
         r.tag("grid")?;
-        let h = r.f64()?;
+        let h = at(r.f64()?);
         if h.to_bits() != self.h.to_bits() {
             return r.tag("grid of another step");
         }
         self.j = r.u64()?;
         for (s, c) in self.phasor.iter_mut().chain(self.rotation.iter_mut()) {
-            *s = r.f64()?;
-            *c = r.f64()?;
+            *s = at(r.f64()?);
+            *c = at(r.f64()?);
         }
         Ok(())
     }

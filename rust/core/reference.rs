@@ -4,11 +4,13 @@
 //! its flow is known in closed form, so `xr(t)` is evaluated exactly rather than
 //! integrated, which is the same system without integration error.
 
+use crate::math::{angle, at, wide, Real};
+
 use crate::dynamics::Vec3;
 use crate::error::{finite, positive, Error};
+use crate::math::consts::{FRAC_PI_2, PI};
 use crate::math::{atan2, sincos};
 use crate::profile::Signal;
-use core::f64::consts::{FRAC_PI_2, PI};
 
 /// How the reference heading is chosen.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -16,7 +18,7 @@ pub enum Heading {
     /// Tangent to the path, so the robot turns as it goes.
     Tangent,
     /// A constant heading (rad).
-    Fixed(f64),
+    Fixed(Real),
     /// A heading profile of time φr(t) with its exact derivatives (rad), e.g.
     /// `0.5 sin 0.4t`: a constant or sinusoids (a sampled heading goes with a sampled
     /// path, [`crate::trajectory`]; docs/decisions.md, decision 51).
@@ -56,7 +58,7 @@ impl Heading {
 
     /// `(φ, φ̇, φ̈)` of a fixed heading or a profile at `t` (None for the tangent rule).
     #[inline]
-    fn own(&self, t: f64) -> Option<(f64, f64, f64)> {
+    fn own(&self, t: f64) -> Option<(Real, Real, Real)> {
         match self {
             Heading::Tangent => None,
             Heading::Fixed(h) => Some((*h, 0.0, 0.0)),
@@ -89,24 +91,24 @@ pub enum Reference {
     /// `(cx + R cos θ, cy + R sin θ)`, `θ = ω t + θ0`; `ẍr = −ω² (xr − cx)`.
     Circle {
         /// radius R (m)
-        radius: f64,
+        radius: Real,
         /// angular speed ω (rad/s), sign = direction
-        omega: f64,
+        omega: Real,
         /// centre (m)
-        center: [f64; 2],
+        center: [Real; 2],
         /// θ0 (rad)
-        phase: f64,
+        phase: Real,
         /// heading rule
         heading: Heading,
     },
     /// Figure-eight (1:2 Lissajous) `(cx + A sin ωt, cy + (A/2) sin 2ωt)`.
     FigureEight {
         /// amplitude A (m)
-        amplitude: f64,
+        amplitude: Real,
         /// ω (rad/s), > 0
-        omega: f64,
+        omega: Real,
         /// centre (m)
-        center: [f64; 2],
+        center: [Real; 2],
         /// heading rule
         heading: Heading,
     },
@@ -217,8 +219,9 @@ impl Reference {
                 phase,
                 heading,
             } => {
-                let th = w * t + phase;
-                let (s, c) = sincos(th);
+                let th_wide = wide(w) * t + wide(phase);
+                let (s, c) = sincos(angle(th_wide));
+                let th = at(th_wide);
                 let (phi, phid, phidd) = match heading.own(t) {
                     None => (th + if w >= 0.0 { FRAC_PI_2 } else { -FRAC_PI_2 }, w, 0.0),
                     Some(own) => own,
@@ -235,8 +238,8 @@ impl Reference {
                 center,
                 heading,
             } => {
-                let (s1, c1) = sincos(w * t);
-                let (s2, c2) = sincos(2.0 * w * t);
+                let (s1, c1) = sincos(angle(wide(w) * t));
+                let (s2, c2) = sincos(angle(2.0 * wide(w) * t));
                 let (xd, yd) = (A * w * c1, A * w * c2);
                 let (xdd, ydd) = (-A * w * w * s1, -2.0 * A * w * w * s2);
                 let (x3, y3) = (-A * w * w * w * c1, -4.0 * A * w * w * w * c2);

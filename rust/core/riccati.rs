@@ -8,6 +8,8 @@
 //! `ĀᵀP + PĀ − P D P + Q' = 0`, `Ā = A − (γ/2) I`, `D = G R⁻¹ Gᵀ`, `Q' = Q + kM² I`,
 //! which splits into three independent 2×2 problems (one per channel).
 
+use crate::math::Real;
+
 use crate::basis::{Mat6, P_to_weights, Weights};
 use crate::math::sqrt;
 
@@ -17,11 +19,11 @@ use crate::math::sqrt;
 /// Equations (g = γ/2): `q1 − 2g p1 − s p2² = 0`, `p1 − 2g p2 − s p2 p3 = 0`,
 /// `q2 + 2 p2 − 2g p3 − s p3² = 0`. Eliminating `p3` and `p1` leaves one
 /// decreasing function of `p2 ≥ 0`; its root is found by bisection.
-pub fn care_channel(q1: f64, q2: f64, s: f64, gamma: f64) -> [f64; 3] {
+pub fn care_channel(q1: Real, q2: Real, s: Real, gamma: Real) -> [Real; 3] {
     let g = 0.5 * gamma;
-    let p3_of = |p2: f64| (-g + sqrt(g * g + s * (2.0 * p2 + q2))) / s;
-    let f = |p2: f64| q1 - s * p2 * p2 - 2.0 * g * p2 * (2.0 * g + s * p3_of(p2));
-    let (mut lo, mut hi) = (0.0_f64, sqrt(q1 / s));
+    let p3_of = |p2: Real| (-g + sqrt(g * g + s * (2.0 * p2 + q2))) / s;
+    let f = |p2: Real| q1 - s * p2 * p2 - 2.0 * g * p2 * (2.0 * g + s * p3_of(p2));
+    let (mut lo, mut hi) = (0.0 as Real, sqrt(q1 / s));
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
         if f(mid) > 0.0 {
@@ -39,7 +41,7 @@ pub fn care_channel(q1: f64, q2: f64, s: f64, gamma: f64) -> [f64; 3] {
 }
 
 /// `P*` (6×6) for diagonal `Q` (6 entries), `kM`, per-channel `s`, discount `γ`.
-pub fn ideal_P(Q: &[f64; 6], k_M: f64, s: &[f64; 3], gamma: f64) -> Mat6 {
+pub fn ideal_P(Q: &[Real; 6], k_M: Real, s: &[Real; 3], gamma: Real) -> Mat6 {
     let mut P = Mat6::zeros();
     for k in 0..3 {
         let q1 = Q[k] + k_M * k_M;
@@ -54,6 +56,6 @@ pub fn ideal_P(Q: &[f64; 6], k_M: f64, s: &[f64; 3], gamma: f64) -> Mat6 {
 }
 
 /// `W*` in the basis of [`crate::basis`].
-pub fn ideal_weights(Q: &[f64; 6], k_M: f64, s: &[f64; 3], gamma: f64) -> Weights {
+pub fn ideal_weights(Q: &[Real; 6], k_M: Real, s: &[Real; 3], gamma: Real) -> Weights {
     P_to_weights(&ideal_P(Q, k_M, s, gamma))
 }

@@ -1,6 +1,8 @@
 //! A small seeded generator (xoshiro256++ seeded through SplitMix64) and Gaussian
 //! draws (Box–Muller): deterministic across platforms and builds, no dependency.
 
+use crate::math::Real;
+
 use crate::math::{cos, ln, sin, sqrt};
 
 /// The random streams of a run seeded by `seed`: stream `i` is seeded by
@@ -36,7 +38,7 @@ pub fn derive_seed(seed: u64, index: u64) -> u64 {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rng {
     s: [u64; 4],
-    spare: Option<f64>,
+    spare: Option<Real>,
 }
 
 impl Rng {
@@ -69,18 +71,26 @@ impl Rng {
 
     /// Uniform in [0, 1).
     #[inline]
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    pub fn uniform(&mut self) -> Real {
+        // The top mantissa-width bits, so the product is exact and below 1.
+        #[cfg(not(feature = "f32"))]
+        {
+            (self.next_u64() >> 11) as Real * (1.0 / (1u64 << 53) as Real)
+        }
+        #[cfg(feature = "f32")]
+        {
+            (self.next_u64() >> 40) as Real * (1.0 / (1u64 << 24) as Real)
+        }
     }
 
     /// Uniform in [lo, hi).
     #[inline]
-    pub fn uniform_in(&mut self, lo: f64, hi: f64) -> f64 {
+    pub fn uniform_in(&mut self, lo: Real, hi: Real) -> Real {
         lo + (hi - lo) * self.uniform()
     }
 
     /// Standard normal.
-    pub fn normal(&mut self) -> f64 {
+    pub fn normal(&mut self) -> Real {
         if let Some(z) = self.spare.take() {
             return z;
         }
@@ -88,7 +98,7 @@ impl Rng {
         let u1 = 1.0 - self.uniform();
         let u2 = self.uniform();
         let rad = sqrt(-2.0 * ln(u1));
-        let ang = 2.0 * core::f64::consts::PI * u2;
+        let ang = 2.0 * crate::math::consts::PI * u2;
         self.spare = Some(rad * sin(ang));
         rad * cos(ang)
     }

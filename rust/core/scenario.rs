@@ -8,6 +8,8 @@
 //! profiles evaluated at t, t + Δt/2, t + Δt on the half-step grid (decision 36), and the COM
 //! is checked against the footprint at every one of those points.
 
+use crate::math::{wide, Real};
+
 use crate::actuator::Actuator;
 use crate::dynamics::{wheel_speeds, State, Vec2, Vec3, Wheels};
 use crate::error::{non_negative, positive, Error};
@@ -25,12 +27,12 @@ pub const MAX_STEPS: usize = 100_000_000;
 /// every layer uses. Refused unless both are finite and > 0, the ratio is finite
 /// (`duration = 1e308, dt = 1e-3` overflows to ∞), `dt <= duration` and
 /// N <= [`MAX_STEPS`] (docs/decisions.md, decision 57).
-pub fn steps_of(duration: f64, dt: f64) -> Result<usize, Error> {
+pub fn steps_of(duration: Real, dt: Real) -> Result<usize, Error> {
     positive("duration", duration)?;
     positive("dt", dt)?;
     let n = duration / dt;
     // `n + 0.5 > MAX_STEPS + 0.5` also catches ∞ (and NaN, which positive() excludes).
-    if !(n.is_finite() && n + 0.5 < MAX_STEPS as f64 + 1.0) {
+    if !(n.is_finite() && n + 0.5 < MAX_STEPS as Real + 1.0) {
         // Either field can be the culprit (duration = 1e308, or dt = 5e-324): name both.
         return Err(Error::InvalidParameter {
             name: "duration / dt",
@@ -43,11 +45,11 @@ pub fn steps_of(duration: f64, dt: f64) -> Result<usize, Error> {
 
 /// A state, torque or weight is "diverged" once non-finite or this large
 /// (docs/decisions.md, decision 37).
-pub const DIVERGED_ABOVE: f64 = 1e6;
+pub const DIVERGED_ABOVE: Real = 1e6;
 
 /// Every entry finite and below [`DIVERGED_ABOVE`] in modulus.
 #[inline]
-pub fn all_finite_bounded(v: &[f64]) -> bool {
+pub fn all_finite_bounded(v: &[Real]) -> bool {
     v.iter().all(|x| x.is_finite() && x.abs() < DIVERGED_ABOVE)
 }
 
@@ -55,7 +57,7 @@ pub fn all_finite_bounded(v: &[f64]) -> bool {
 /// `‖(x − xr, y − yr)‖` past `max_error` or a speed `‖(ẋ, ẏ)‖` past `max_speed`
 /// (docs/decisions.md, decision 69)? The [`Error::Diverged`] quantity if so.
 #[inline]
-pub fn runaway(max_error: f64, max_speed: f64, x: &State, r: &RefSample) -> Option<&'static str> {
+pub fn runaway(max_error: Real, max_speed: Real, x: &State, r: &RefSample) -> Option<&'static str> {
     let (ex, ey) = (x[0] - r.q[0], x[1] - r.q[1]);
     // A NaN error or speed counts as run away.
     let (e2, v2) = (ex * ex + ey * ey, x[3] * x[3] + x[4] * x[4]);
@@ -87,13 +89,13 @@ pub struct Scenario<'a> {
     /// slip level ρ0(t)
     pub slip: Signal<'a>,
     /// std of the Gaussian disturbance torque per wheel (N·m)
-    pub noise_std: f64,
+    pub noise_std: Real,
     /// constant external disturbance torque per wheel (N·m)
     pub tau_ext: Wheels,
     /// duration (s)
-    pub duration: f64,
+    pub duration: Real,
     /// step (s)
-    pub dt: f64,
+    pub dt: Real,
     /// seed of the noise
     pub seed: u64,
     /// the wheel actuators between the command and the plant (decision 66)
@@ -101,20 +103,20 @@ pub struct Scenario<'a> {
     /// what the controller sees (decision 70)
     pub sensor: Sensor,
     /// control period (s), a whole multiple of `dt`; 0: every plant step (decision 70)
-    pub control_dt: f64,
+    pub control_dt: Real,
     /// a run whose position error `‖(x − xr, y − yr)‖` exceeds this (m) has run away
     /// (decision 69)
-    pub max_error: f64,
+    pub max_error: Real,
     /// a run whose speed `‖(ẋ, ẏ)‖` exceeds this (m/s) has run away (decision 69)
-    pub max_speed: f64,
+    pub max_speed: Real,
 }
 
 /// Default [`Scenario::max_error`] (m): the paper's cases start 1.6 m off and no healthy
 /// run of theirs goes further (docs/motors.md).
-pub const MAX_ERROR: f64 = 10.0;
+pub const MAX_ERROR: Real = 10.0;
 /// Default [`Scenario::max_speed`] (m/s): the fastest healthy run of the paper's cases
 /// peaks at 7.5 m/s (the RISE transient from eq. (54)'s initial state).
-pub const MAX_SPEED: f64 = 25.0;
+pub const MAX_SPEED: Real = 25.0;
 
 impl<'a> Scenario<'a> {
     /// Range checks, incl. the COM at t = 0 and a sinusoidal COM whose bound exceeds the footprint.
@@ -187,7 +189,7 @@ impl<'a> Scenario<'a> {
 
     /// The controller's step (s): `control_dt`, or `dt` when it is 0. A controller for
     /// this scenario is built with it.
-    pub fn control_period(&self) -> f64 {
+    pub fn control_period(&self) -> Real {
         if self.control_dt == 0.0 {
             self.dt
         } else {
@@ -202,7 +204,7 @@ impl<'a> Scenario<'a> {
             return Some(1);
         }
         let m = self.control_dt / self.dt;
-        let n = libm::round(m);
+        let n = crate::math::round(m);
         (m.is_finite() && (1.0..=1000.0).contains(&n) && (m - n).abs() <= 1e-9 * n)
             .then_some(n as usize)
     }
@@ -330,7 +332,7 @@ pub struct StepDetail {
     /// COM in the body frame (m)
     pub com: Vec2,
     /// body mass (kg)
-    pub mass: f64,
+    pub mass: Real,
     /// the torque the actuators applied over the step (N·m)
     pub tau_applied: Wheels,
 }
@@ -483,8 +485,8 @@ pub struct StepStart {
 pub struct ScenarioPlantState {
     plant: Plant,
     tau_ext: Wheels,
-    noise_std: f64,
-    dt: f64,
+    noise_std: Real,
+    dt: Real,
     grid: ExoGrid,
     rng: Rng,
     seed: u64,
@@ -605,7 +607,7 @@ impl ScenarioPlantState {
     /// Time `t = k Δt` (s).
     #[inline]
     pub fn t(&self) -> f64 {
-        self.k as f64 * self.dt
+        self.k as f64 * wide(self.dt)
     }
 
     /// Step index `k`.
@@ -712,7 +714,7 @@ impl ScenarioPlantState {
         let dt = self.dt;
         let out = self.actuate(&self.start(), tau);
         let exo_half = self.grid.next_exo_of(profiles);
-        self.plant.check_exo(t + 0.5 * dt, &exo_half)?;
+        self.plant.check_exo(t + 0.5 * wide(dt), &exo_half)?;
         let exo1 = self.grid.next_exo_of(profiles);
         let x = self.plant.step(
             &self.x,
@@ -744,7 +746,7 @@ impl ScenarioPlantState {
 impl crate::checkpoint::Checkpoint for ScenarioPlantState {
     fn save(&self, w: &mut crate::checkpoint::Writer) {
         w.tag("scenario_plant");
-        w.f64(self.dt);
+        w.f64(wide(self.dt));
         w.u64(self.seed);
         w.u64(self.k as u64);
         w.f64s(self.x.as_slice());
@@ -768,13 +770,13 @@ impl crate::checkpoint::Checkpoint for ScenarioPlantState {
     }
     fn load(&mut self, r: &mut crate::checkpoint::Reader<'_>) -> Result<(), Error> {
         r.tag("scenario_plant")?;
-        if r.f64()?.to_bits() != self.dt.to_bits() {
+        if crate::math::at(r.f64()?).to_bits() != self.dt.to_bits() {
             return r.tag("scenario_plant of another dt");
         }
         self.seed = r.u64()?;
         self.k = usize::try_from(r.u64()?).map_err(|_| Error::InvalidParameter {
             name: "state",
-            value: f64::NAN,
+            value: Real::NAN,
             expected: "a checkpoint of this platform's step counter",
         })?;
         r.f64s(self.x.as_mut_slice())?;
@@ -807,29 +809,30 @@ pub mod presets {
     use super::Scenario;
     use crate::actuator::Actuator;
     use crate::dynamics::{State, Wheels};
+    use crate::math::consts::FRAC_PI_2;
+    use crate::math::Real;
     use crate::plant::PlantConfig;
     use crate::profile::{Signal, Sine, MAX_TERMS};
     use crate::reference::Reference;
     use crate::sensor::Sensor;
     use crate::wheel_ground::WheelGround;
     use crate::RobotParams;
-    use core::f64::consts::FRAC_PI_2;
 
-    const fn sin(amp: f64, omega: f64) -> Sine {
+    const fn sin(amp: Real, omega: Real) -> Sine {
         Sine {
             amp,
             omega,
             phase: 0.0,
         }
     }
-    const fn cos(amp: f64, omega: f64) -> Sine {
+    const fn cos(amp: Real, omega: Real) -> Sine {
         Sine {
             amp,
             omega,
             phase: FRAC_PI_2,
         }
     }
-    const fn sines(offset: f64, first: &[Sine]) -> Signal<'static> {
+    const fn sines(offset: Real, first: &[Sine]) -> Signal<'static> {
         let mut terms = [Sine {
             amp: 0.0,
             omega: 0.0,
@@ -848,7 +851,7 @@ pub mod presets {
     }
 
     /// Initial state of eq. (54).
-    pub const X0: [f64; 6] = [1.5, 1.5, 1.4, 0.0, 0.0, 0.0];
+    pub const X0: [Real; 6] = [1.5, 1.5, 1.4, 0.0, 0.0, 0.0];
     /// Slip level ρ0(t) = 0.1 + 0.05 sin(0.5 t) (the paper gives none: docs/decisions.md, decision 29).
     pub const SLIP: Signal<'static> = sines(0.1, &[sin(0.05, 0.5)]);
     /// COM x(t) of eq. (44) (m).

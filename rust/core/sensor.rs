@@ -9,6 +9,8 @@
 //! `y_{j − delay}` (`y_0` until `delay` samples exist). The defaults measure the
 //! exact state, at once: the controller sees `x_j` bit for bit.
 
+use crate::math::Real;
+
 use crate::dynamics::State;
 use crate::error::{non_negative, Error};
 use crate::rng::{derive_seed, Rng, STREAM_SENSOR};
@@ -20,13 +22,13 @@ pub const MAX_DELAY: usize = 32;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sensor {
     /// noise std of `x, y` (m) and `φ` (rad)
-    pub noise_q: [f64; 3],
+    pub noise_q: [Real; 3],
     /// noise std of `ẋ, ẏ` (m/s) and `φ̇` (rad/s)
-    pub noise_qd: [f64; 3],
+    pub noise_qd: [Real; 3],
     /// measurement delay (whole control steps)
     pub delay: usize,
     /// encoder quantisation of `x, y` (m) and `φ` (rad); 0: none
-    pub quantum: [f64; 3],
+    pub quantum: [Real; 3],
 }
 
 crate::fields!(Sensor, "sensor" {
@@ -68,7 +70,7 @@ impl Sensor {
         if self.delay > MAX_DELAY {
             return Err(Error::InvalidParameter {
                 name: "delay",
-                value: self.delay as f64,
+                value: self.delay as Real,
                 expected: "an integer in [0, 32] (control steps)",
             });
         }
@@ -118,7 +120,7 @@ impl Measurement {
         for i in 0..3 {
             let qi = s.quantum[i];
             if qi > 0.0 {
-                y[i] = libm::round(y[i] / qi) * qi;
+                y[i] = crate::math::round(y[i] / qi) * qi;
             }
         }
         if s.noisy() {
@@ -155,7 +157,7 @@ mod tests {
             ..Sensor::exact()
         };
         let mut m = Measurement::new(&s, 0).unwrap();
-        let xs: Vec<State> = (0..50).map(|k| State::repeat(k as f64)).collect();
+        let xs: Vec<State> = (0..50).map(|k| State::repeat(k as Real)).collect();
         for (k, x) in xs.iter().enumerate() {
             let y = m.measure(x);
             assert_eq!(y, xs[k.saturating_sub(2)]);
@@ -191,7 +193,7 @@ mod tests {
                 sq[i] += y[i] * y[i];
             }
         }
-        let std: Vec<f64> = sq.iter().map(|s| (s / n as f64).sqrt()).collect();
+        let std: Vec<Real> = sq.iter().map(|s| (s / n as Real).sqrt()).collect();
         let want = [1e-3, 0.0, 2e-3, 0.0, 0.5, 0.0];
         for i in 0..6 {
             assert!(

@@ -5,6 +5,8 @@
 //! Per step k (t = k Δt): the controller reads the state, its torques are held
 //! over [t, t + Δt] and the plant takes one step (see [`crate::scenario`]).
 
+use crate::math::Real;
+
 use crate::basis::Weights;
 use crate::controller::{Controller, StepInfo};
 use crate::dynamics::{State, Wheels};
@@ -25,43 +27,43 @@ pub use crate::scenario::{
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Recording {
     /// time (s)
-    pub t: Vec<f64>,
+    pub t: Vec<Real>,
     /// state `[x, y, φ, ẋ, ẏ, φ̇]`
-    pub x: Vec<f64>,
+    pub x: Vec<Real>,
     /// reference pose and velocity `[xr, yr, φr, ẋr, ẏr, φ̇r]`
-    pub x_ref: Vec<f64>,
+    pub x_ref: Vec<Real>,
     /// wheel torques commanded (N·m)
-    pub tau: Vec<f64>,
+    pub tau: Vec<Real>,
     /// wheel torques the actuators applied over the step from the sample (N·m)
-    pub tau_applied: Vec<f64>,
+    pub tau_applied: Vec<Real>,
     /// feed-forward generalised force
-    pub F_ff: Vec<f64>,
+    pub F_ff: Vec<Real>,
     /// RL generalised force
-    pub F_rl: Vec<f64>,
+    pub F_rl: Vec<Real>,
     /// RISE term χ
-    pub chi: Vec<f64>,
+    pub chi: Vec<Real>,
     /// true lumped disturbance d = M0 q̈ − B τ
-    pub d_true: Vec<f64>,
+    pub d_true: Vec<Real>,
     /// wheel normal loads (N)
-    pub loads: Vec<f64>,
+    pub loads: Vec<Real>,
     /// wheel slip ratios
-    pub slip: Vec<f64>,
+    pub slip: Vec<Real>,
     /// COM (m)
-    pub com: Vec<f64>,
+    pub com: Vec<Real>,
     /// body mass (kg)
-    pub mass: Vec<f64>,
+    pub mass: Vec<Real>,
     /// Bellman error
-    pub bellman: Vec<f64>,
+    pub bellman: Vec<Real>,
     /// critic weights (21 per sample, empty without weights)
-    pub Wc: Vec<f64>,
+    pub Wc: Vec<Real>,
     /// actor weights
-    pub Wa: Vec<f64>,
+    pub Wa: Vec<Real>,
     /// guard refusals (0/1)
-    pub guard: Vec<f64>,
+    pub guard: Vec<Real>,
 }
 
 impl Recording {
-    /// f64 per recorded sample, with and without the 2 × 21 weights.
+    /// Real per recorded sample, with and without the 2 × 21 weights.
     pub const fn width(weights: bool) -> usize {
         if weights {
             88
@@ -73,17 +75,17 @@ impl Recording {
     /// Room for `n` samples, reserved up front: an allocation the system refuses is
     /// an error, not an abort.
     fn with_capacity(n: usize, weights: bool) -> Result<Self, Error> {
-        let bytes = (n as f64) * (Self::width(weights) * 8) as f64;
+        let bytes = (n as Real) * (Self::width(weights) * 8) as Real;
         let refused = || Error::TooLarge {
             name: "duration",
             what: "recorded samples",
-            count: n as f64,
-            max: f64::INFINITY,
+            count: n as Real,
+            max: Real::INFINITY,
             bytes,
             hint:
                 "record fewer samples (record_every=k, a shorter duration) or run with record=False",
         };
-        let v = |w: usize| -> Result<Vec<f64>, Error> {
+        let v = |w: usize| -> Result<Vec<Real>, Error> {
             let mut v = Vec::new();
             let len = n.checked_mul(w).ok_or_else(refused)?;
             v.try_reserve_exact(len).map_err(|_| refused())?;
@@ -128,16 +130,16 @@ pub struct RunOutput {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ActuatorSummary {
     /// time during which they cut at least one wheel's command (s)
-    pub saturated_time: f64,
+    pub saturated_time: Real,
     /// ∫ Σ|τ_applied,i| dt (N·m·s)
-    pub effort_applied: f64,
+    pub effort_applied: Real,
     /// max |τ_applied,i| (N·m)
-    pub peak_applied: f64,
+    pub peak_applied: Real,
 }
 
 impl ActuatorSummary {
     #[inline]
-    fn push(&mut self, applied: &Wheels, saturated: bool, dt: f64) {
+    fn push(&mut self, applied: &Wheels, saturated: bool, dt: Real) {
         if saturated {
             self.saturated_time += dt;
         }
@@ -167,13 +169,13 @@ pub fn recorded_samples(steps: usize, record_every: usize) -> usize {
 /// [`MAX_RECORDED_STEPS`]; `name`: the field to blame.
 pub fn check_recording(samples: usize, weights: bool, name: &'static str) -> Result<(), Error> {
     if samples > MAX_RECORDED_STEPS {
-        let per = (Recording::width(weights) * 8) as f64;
+        let per = (Recording::width(weights) * 8) as Real;
         return Err(Error::TooLarge {
             name,
             what: "recorded samples",
-            count: samples as f64,
-            max: MAX_RECORDED_STEPS as f64,
-            bytes: samples as f64 * per,
+            count: samples as Real,
+            max: MAX_RECORDED_STEPS as Real,
+            bytes: samples as Real * per,
             hint: "record fewer (record_every=k, a shorter duration) or run with record=False",
         });
     }
@@ -426,7 +428,7 @@ fn push_sample(
     weights: Option<(&Weights, &Weights)>,
 ) {
     let d = plant.detail(&info.tau);
-    r.t.push(plant.t());
+    r.t.push(crate::math::at(plant.t()));
     r.x.extend_from_slice(plant.x().as_slice());
     r.x_ref.extend_from_slice(rs.q.as_slice());
     r.x_ref.extend_from_slice(rs.qd.as_slice());
@@ -453,19 +455,19 @@ fn push_sample(
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Rollout {
     /// states `[x, y, φ, ẋ, ẏ, φ̇]`, `(N + 1) × 6`
-    pub x: Vec<f64>,
+    pub x: Vec<Real>,
     /// wheel normal loads (N), `N × 4`
-    pub loads: Vec<f64>,
+    pub loads: Vec<Real>,
     /// wheel slip ratios, `N × 4`
-    pub slip: Vec<f64>,
+    pub slip: Vec<Real>,
     /// true lumped disturbance `M0 q̈ − B τ` (N, N, N·m), `N × 3`
-    pub d_true: Vec<f64>,
+    pub d_true: Vec<Real>,
     /// COM in the body frame (m), `N × 2`
-    pub com: Vec<f64>,
+    pub com: Vec<Real>,
     /// Gaussian disturbance torques drawn (N·m), `N × 4`
-    pub noise: Vec<f64>,
+    pub noise: Vec<Real>,
     /// torques reaching the ground (N·m), `N × 4`
-    pub tau_eff: Vec<f64>,
+    pub tau_eff: Vec<Real>,
 }
 
 /// Roll the full plant of `scn` out open-loop from `scn.x0` under `taus` (one
@@ -508,8 +510,8 @@ pub fn rollout(scn: &Scenario<'_>, taus: &[Wheels], detail: bool) -> Result<Roll
 pub fn ideal_scenario(
     params: RobotParams,
     x0: State,
-    com: [f64; 2],
-    dt: f64,
+    com: [Real; 2],
+    dt: Real,
     steps: usize,
 ) -> Scenario<'static> {
     Scenario {
@@ -522,7 +524,7 @@ pub fn ideal_scenario(
         slip: Signal::constant(0.0),
         noise_std: 0.0,
         tau_ext: Wheels::zeros(),
-        duration: steps.max(1) as f64 * dt,
+        duration: steps.max(1) as Real * dt,
         dt,
         seed: 0,
         actuator: crate::actuator::Actuator::ideal(),
@@ -537,10 +539,10 @@ pub fn ideal_scenario(
 pub fn rollout_ideal(
     params: RobotParams,
     x0: State,
-    com: [f64; 2],
+    com: [Real; 2],
     taus: &[Wheels],
-    dt: f64,
-) -> Result<Vec<f64>, Error> {
+    dt: Real,
+) -> Result<Vec<Real>, Error> {
     // Name the fixed COM itself (not a profile bound) when it is outside the footprint.
     Plant::new(PlantConfig::ideal(params))?
         .check_exo(0.0, &Exo::fixed_com(com[0], com[1], params.mb))?;

@@ -37,6 +37,8 @@
 //! assert_eq!(plant.x().as_slice(), &rec.x[rec.x.len() - 6..]);
 //! ```
 
+use crate::math::{wide, Real};
+
 use crate::checkpoint::{Checkpoint, Reader, Writer};
 use crate::controller::{AnyController, Controller, ControllerSpec, StepInfo};
 use crate::dynamics::{State, Wheels};
@@ -55,7 +57,7 @@ pub enum OwnedSignal {
     /// a constant or sinusoids (nothing borrowed)
     Sines(Signal<'static>),
     /// samples `(t, v)`
-    Samples(Vec<f64>, Vec<f64>),
+    Samples(Vec<Real>, Vec<Real>),
 }
 
 impl OwnedSignal {
@@ -346,7 +348,7 @@ impl OwnedController {
     /// `spec` built for the reference of `scn` (analytic or sampled), its robot's
     /// nominal parameters and the step `dt`; a sampled reference must be feasible for
     /// the spec's torque limit.
-    pub fn new(spec: &ControllerSpec, scn: &OwnedScenario, dt: f64) -> Result<Self, Error> {
+    pub fn new(spec: &ControllerSpec, scn: &OwnedScenario, dt: Real) -> Result<Self, Error> {
         let view = scn.view();
         check_feasible(&view, spec)?;
         Ok(Self {
@@ -553,7 +555,7 @@ impl BatchPlant {
     /// [`crate::scenario::DIVERGED_ABOVE`] ([`Error::Diverged`], "wheel torque") — keeps
     /// its last state and is frozen until [`BatchPlant::reset`]; returns the robots that
     /// failed in this step, in index order.
-    pub fn step(&mut self, tau: &[f64], x_out: &mut [f64]) -> Result<Vec<(usize, Error)>, Error> {
+    pub fn step(&mut self, tau: &[Real], x_out: &mut [Real]) -> Result<Vec<(usize, Error)>, Error> {
         let n = self.robots.len();
         check_len("tau", tau.len(), n * 4)?;
         check_len("x", x_out.len(), n * 6)?;
@@ -595,7 +597,7 @@ impl BatchPlant {
     }
 
     /// The states, `N × 6`.
-    pub fn states(&self, x_out: &mut [f64]) -> Result<(), Error> {
+    pub fn states(&self, x_out: &mut [Real]) -> Result<(), Error> {
         check_len("x", x_out.len(), self.robots.len() * 6)?;
         for (r, x) in self.robots.iter().zip(x_out.chunks_exact_mut(6)) {
             x.copy_from_slice(r.plant.x().as_slice());
@@ -607,7 +609,7 @@ impl BatchPlant {
     pub fn reset(&mut self, i: usize, seed: u64) -> Result<(), Error> {
         let r = self.robots.get_mut(i).ok_or(Error::InvalidParameter {
             name: "index",
-            value: i as f64,
+            value: i as Real,
             expected: "a robot index in [0, n)",
         })?;
         r.plant.reset(seed)?;
@@ -669,7 +671,7 @@ impl BatchController {
 
     /// One step of every controller at times `t` (`N`, s) from states `x` (`N × 6`);
     /// the torques are written to `tau_out` (`N × 4`, N·m).
-    pub fn step(&mut self, t: &[f64], x: &[f64], tau_out: &mut [f64]) -> Result<(), Error> {
+    pub fn step(&mut self, t: &[Real], x: &[Real], tau_out: &mut [Real]) -> Result<(), Error> {
         let n = self.ctrls.len();
         check_len("t", t.len(), n)?;
         check_len("x", x.len(), n * 6)?;
@@ -682,7 +684,7 @@ impl BatchController {
             .collect();
         self.threads.for_each(&mut slots, |i, (c, out)| {
             let xi = State::from_column_slice(&x[i * 6..i * 6 + 6]);
-            *out = c.step(t[i], &xi).tau;
+            *out = c.step(wide(t[i]), &xi).tau;
         });
         for ((_, w), o) in slots.iter().zip(tau_out.chunks_exact_mut(4)) {
             o.copy_from_slice(w.as_slice());
@@ -696,7 +698,7 @@ impl BatchController {
             .get_mut(i)
             .ok_or(Error::InvalidParameter {
                 name: "index",
-                value: i as f64,
+                value: i as Real,
                 expected: "a robot index in [0, n)",
             })?
             .reset();

@@ -13,6 +13,8 @@
 //! from raw arrays as given; the heading is given, tangent to the path, fixed or a
 //! profile of time.
 
+use crate::math::{at, wide, Real};
+
 use crate::dynamics::{allocate, MassMatrix, Vec3};
 use crate::error::Error;
 use crate::params::RobotParams;
@@ -40,8 +42,8 @@ crate::named_enum! {
 /// Hermite polynomials. Validated on construction; `Copy` (it borrows).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Trajectory<'a> {
-    t: &'a [f64],
-    knots: &'a [f64],
+    t: &'a [Real],
+    knots: &'a [Real],
     outside: Outside,
 }
 
@@ -49,17 +51,17 @@ pub struct Trajectory<'a> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Demand {
     /// largest feed-forward wheel torque `|B⁺(φ_r) M0 q̈_r|` (N·m)
-    pub wheel_torque: f64,
+    pub wheel_torque: Real,
     /// where (s)
-    pub t: f64,
+    pub t: Real,
     /// largest planar speed `‖(ẋ_r, ẏ_r)‖` (m/s)
-    pub speed: f64,
+    pub speed: Real,
 }
 
 impl<'a> Trajectory<'a> {
     /// Knots at the strictly increasing, finite times `t` (at least 2) with their
     /// `(q, q̇, q̈)` rows in `knots` (`t.len() × 9`, row-major, finite).
-    pub fn new(t: &'a [f64], knots: &'a [f64], outside: Outside) -> Result<Self, Error> {
+    pub fn new(t: &'a [Real], knots: &'a [Real], outside: Outside) -> Result<Self, Error> {
         check_times("reference.t", t, 2)?;
         if knots.len() != t.len() * KNOT_WIDTH {
             return Err(Error::WrongLength {
@@ -75,12 +77,12 @@ impl<'a> Trajectory<'a> {
     }
 
     /// Knot times (s).
-    pub fn times(&self) -> &'a [f64] {
+    pub fn times(&self) -> &'a [Real] {
         self.t
     }
 
     /// Knot rows `(q, q̇, q̈)`, `N × 9` row-major.
-    pub fn knots(&self) -> &'a [f64] {
+    pub fn knots(&self) -> &'a [Real] {
         self.knots
     }
 
@@ -90,16 +92,16 @@ impl<'a> Trajectory<'a> {
     }
 
     /// First knot time (s).
-    pub fn start(&self) -> f64 {
+    pub fn start(&self) -> Real {
         self.t[0]
     }
 
     /// Last knot time (s).
-    pub fn end(&self) -> f64 {
+    pub fn end(&self) -> Real {
         self.t[self.t.len() - 1]
     }
 
-    fn knot(&self, i: usize) -> &'a [f64] {
+    fn knot(&self, i: usize) -> &'a [Real] {
         &self.knots[i * KNOT_WIDTH..(i + 1) * KNOT_WIDTH]
     }
 
@@ -114,13 +116,13 @@ impl<'a> Trajectory<'a> {
 
     /// The interval `k` with `t_k <= time < t_{k+1}` (`time` inside the knots).
     #[inline]
-    fn interval(&self, time: f64) -> usize {
+    fn interval(&self, time: Real) -> usize {
         let t = self.t;
         let last = t.len() - 2;
         // Most trajectories are sampled evenly: guess from the spacing, check, and
         // search only if the guess is wrong.
         let span = t[t.len() - 1] - t[0];
-        let guess = ((time - t[0]) / span * (last + 1) as f64) as usize;
+        let guess = ((time - t[0]) / span * (last + 1) as Real) as usize;
         let g = guess.min(last);
         if t[g] <= time && time < t[g + 1] {
             return g;
@@ -133,6 +135,8 @@ impl<'a> Trajectory<'a> {
 
     /// `q_r`, `q̇_r`, `q̈_r` at `time` (s).
     pub fn eval(&self, time: f64) -> RefSample {
+        // Sampled times are reals: interpolate in the samples' precision.
+        let time = at(time);
         let n = self.t.len();
         if time <= self.t[0] || time >= self.t[n - 1] || time.is_nan() {
             let (i, t_end) = if time >= self.t[n - 1] {
@@ -204,13 +208,13 @@ impl<'a> Trajectory<'a> {
             } else {
                 0.5 * (self.t[i / 2] + self.t[i / 2 + 1])
             };
-            let s = self.eval(time);
+            let s = self.eval(wide(time));
             let tau = allocate(s.q[2], r, l, &(m0 * s.qdd)).amax();
             if tau > d.wheel_torque {
                 d.wheel_torque = tau;
                 d.t = time;
             }
-            let v = libm::hypot(s.qd[0], s.qd[1]);
+            let v = crate::math::hypot(s.qd[0], s.qd[1]);
             if v > d.speed {
                 d.speed = v;
             }
@@ -221,7 +225,11 @@ impl<'a> Trajectory<'a> {
     /// Refuse a trajectory whose feed-forward alone exceeds the per-wheel `torque_limit`
     /// (N·m; `∞` for none): the robot could not follow it even without disturbances
     /// (docs/decisions.md, decision 54).
-    pub fn check_torque_limit(&self, params: &RobotParams, torque_limit: f64) -> Result<(), Error> {
+    pub fn check_torque_limit(
+        &self,
+        params: &RobotParams,
+        torque_limit: Real,
+    ) -> Result<(), Error> {
         let d = self.demand(params);
         if !d.wheel_torque.is_finite() || d.wheel_torque > torque_limit {
             return Err(Error::InvalidParameter {
@@ -237,11 +245,11 @@ impl<'a> Trajectory<'a> {
 }
 
 /// Strictly increasing, finite, at least `min` of them.
-fn check_times(name: &'static str, t: &[f64], min: usize) -> Result<(), Error> {
+fn check_times(name: &'static str, t: &[Real], min: usize) -> Result<(), Error> {
     if t.len() < min {
         return Err(Error::InvalidParameter {
             name,
-            value: t.len() as f64,
+            value: t.len() as Real,
             expected: match min {
                 2 => "at least 2 samples",
                 _ => "at least 4 samples (a not-a-knot spline; use ends='natural' or 'rest' for 2 or 3)",
@@ -271,8 +279,9 @@ mod build {
     use super::{check_times, Outside, Trajectory, KNOT_WIDTH};
     use crate::error::{finite, Error};
     use crate::math::atan2;
+    use crate::math::consts::PI;
+    use crate::math::Real;
     use crate::profile::Signal;
-    use core::f64::consts::PI;
     use std::vec::Vec;
 
     crate::named_enum! {
@@ -327,7 +336,7 @@ mod build {
         /// acceleration where the path is at rest), unwrapped and interpolated.
         Tangent,
         /// A constant (rad).
-        Fixed(f64),
+        Fixed(Real),
         /// A profile of time with its exact derivatives at the knots.
         Profile(Signal<'a>),
     }
@@ -335,21 +344,21 @@ mod build {
     /// A trajectory's knots, owned ([`TrajectoryBuf::view`] lends them as a [`Trajectory`]).
     #[derive(Debug, Clone, PartialEq)]
     pub struct TrajectoryBuf {
-        t: Vec<f64>,
-        knots: Vec<f64>,
+        t: Vec<Real>,
+        knots: Vec<Real>,
         outside: Outside,
     }
 
     /// Columns of a row-major `n × width` array.
-    fn column(a: &[f64], width: usize, c: usize) -> Vec<f64> {
+    fn column(a: &[Real], width: usize, c: usize) -> Vec<Real> {
         a.chunks_exact(width).map(|row| row[c]).collect()
     }
 
     /// Second derivatives `M` of the C² cubic spline through `(t, y)` with `ends`.
-    fn spline_second_derivatives(t: &[f64], y: &[f64], ends: Ends) -> Vec<f64> {
+    fn spline_second_derivatives(t: &[Real], y: &[Real], ends: Ends) -> Vec<Real> {
         let n = t.len();
-        let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-        let slope: Vec<f64> = (0..n - 1).map(|i| (y[i + 1] - y[i]) / h[i]).collect();
+        let h: Vec<Real> = t.windows(2).map(|w| w[1] - w[0]).collect();
+        let slope: Vec<Real> = (0..n - 1).map(|i| (y[i + 1] - y[i]) / h[i]).collect();
         // Tridiagonal rows (sub, diag, sup, rhs) for the unknowns M_lo..=M_hi.
         let (lo, hi) = match ends {
             Ends::NotAKnot => (1, n - 2),
@@ -412,7 +421,7 @@ mod build {
     }
 
     /// Values, first and second derivatives at the knots of the spline through `(t, y)`.
-    fn spline(t: &[f64], y: &[f64], ends: Ends) -> [Vec<f64>; 3] {
+    fn spline(t: &[Real], y: &[Real], ends: Ends) -> [Vec<Real>; 3] {
         let n = t.len();
         let m = spline_second_derivatives(t, y, ends);
         let mut v = vec![0.0; n];
@@ -431,7 +440,7 @@ mod build {
     }
 
     /// Make consecutive angles differ by at most π.
-    fn unwrap(a: &mut [f64]) {
+    fn unwrap(a: &mut [Real]) {
         for i in 1..a.len() {
             let mut d = a[i] - a[i - 1];
             while d > PI {
@@ -448,10 +457,10 @@ mod build {
     /// Add the multiple of 2π to each angle that brings it nearest to where its rate
     /// says it should be (the trapezoid rule from the previous sample): wrapped angles
     /// are unwrapped, a fast turn that the rates describe is kept.
-    fn unwrap_with_rates(t: &[f64], a: &mut [f64], rate: &[f64]) {
+    fn unwrap_with_rates(t: &[Real], a: &mut [Real], rate: &[Real]) {
         for i in 1..a.len() {
             let predicted = a[i - 1] + 0.5 * (rate[i - 1] + rate[i]) * (t[i] - t[i - 1]);
-            let turns = libm::round((predicted - a[i]) / (2.0 * PI));
+            let turns = crate::math::round((predicted - a[i]) / (2.0 * PI));
             if turns != 0.0 {
                 a[i] += 2.0 * PI * turns;
             }
@@ -459,15 +468,15 @@ mod build {
     }
 
     /// Where the path is this slow (m/s), the tangent falls back to the acceleration.
-    const AT_REST: f64 = 1e-9;
+    const AT_REST: Real = 1e-9;
 
     impl TrajectoryBuf {
         /// A C² cubic spline through the planar samples `q` (`N × 2`: x, y; or `N × 3`
         /// with the heading, for [`HeadingRule::Given`]) at times `t`, with end
         /// conditions `ends`.
         pub fn from_samples(
-            t: &[f64],
-            q: &[f64],
+            t: &[Real],
+            q: &[Real],
             width: usize,
             heading: HeadingRule<'_>,
             ends: Ends,
@@ -499,10 +508,10 @@ mod build {
         /// through the direction of `qd`, not-a-knot for 4 samples or more).
         #[allow(clippy::too_many_arguments)]
         pub fn from_arrays(
-            t: &[f64],
-            q: &[f64],
-            qd: &[f64],
-            qdd: &[f64],
+            t: &[Real],
+            q: &[Real],
+            qd: &[Real],
+            qdd: &[Real],
             width: usize,
             heading: HeadingRule<'_>,
             outside: Outside,
@@ -541,7 +550,7 @@ mod build {
             Self::assemble(t, [&x, &y, &phi], outside)
         }
 
-        fn assemble(t: &[f64], ch: [&[Vec<f64>; 3]; 3], outside: Outside) -> Result<Self, Error> {
+        fn assemble(t: &[Real], ch: [&[Vec<Real>; 3]; 3], outside: Outside) -> Result<Self, Error> {
             let n = t.len();
             let mut knots = Vec::with_capacity(n * KNOT_WIDTH);
             for i in 0..n {
@@ -589,7 +598,7 @@ mod build {
 
     fn check_shape(
         name: &'static str,
-        a: &[f64],
+        a: &[Real],
         n: usize,
         width: usize,
         heading: HeadingRule<'_>,
@@ -598,7 +607,7 @@ mod build {
         if width != want {
             return Err(Error::InvalidParameter {
                 name,
-                value: width as f64,
+                value: width as Real,
                 expected: if want == 3 {
                     "3 columns (x, y, heading) when no heading rule is given"
                 } else {
@@ -621,14 +630,14 @@ mod build {
 
     /// Heading samples tangent to the path: the direction of the velocity, or of the
     /// acceleration where the path is at rest.
-    fn tangent(t: &[f64], v: [&[f64]; 2], a: [&[f64]; 2]) -> Result<Vec<f64>, Error> {
+    fn tangent(t: &[Real], v: [&[Real]; 2], a: [&[Real]; 2]) -> Result<Vec<Real>, Error> {
         let mut p = Vec::with_capacity(t.len());
         for i in 0..t.len() {
             let (vx, vy) = (v[0][i], v[1][i]);
             let (ax, ay) = (a[0][i], a[1][i]);
-            if libm::hypot(vx, vy) > AT_REST {
+            if crate::math::hypot(vx, vy) > AT_REST {
                 p.push(atan2(vy, vx));
-            } else if libm::hypot(ax, ay) > AT_REST {
+            } else if crate::math::hypot(ax, ay) > AT_REST {
                 p.push(atan2(ay, ax));
             } else {
                 return Err(Error::InvalidParameter {
@@ -644,7 +653,7 @@ mod build {
         Ok(p)
     }
 
-    fn fixed_or_profile(t: &[f64], rule: HeadingRule<'_>) -> Result<[Vec<f64>; 3], Error> {
+    fn fixed_or_profile(t: &[Real], rule: HeadingRule<'_>) -> Result<[Vec<Real>; 3], Error> {
         let n = t.len();
         match rule {
             HeadingRule::Fixed(h) => {
@@ -654,7 +663,7 @@ mod build {
             HeadingRule::Profile(s) => {
                 let mut out = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
                 for (i, &ti) in t.iter().enumerate() {
-                    let v = s.eval(ti);
+                    let v = s.eval(crate::math::wide(ti));
                     out[0][i] = v.v;
                     out[1][i] = v.d;
                     out[2][i] = v.dd;
@@ -668,13 +677,14 @@ mod build {
     #[cfg(test)]
     mod tests {
         use super::*;
+        use crate::math::Real;
 
         #[test]
         fn a_cubic_is_reproduced_by_every_spline_end_that_fits_it() {
             // y = 1 + 2t − t² + 0.5 t³ on an uneven grid: the not-a-knot spline is exact.
             let t = [0.0, 0.3, 0.7, 1.2, 1.5, 2.4];
-            let f = |t: f64| 1.0 + 2.0 * t - t * t + 0.5 * t * t * t;
-            let y: Vec<f64> = t.iter().map(|&t| f(t)).collect();
+            let f = |t: Real| 1.0 + 2.0 * t - t * t + 0.5 * t * t * t;
+            let y: Vec<Real> = t.iter().map(|&t| f(t)).collect();
             let [_, v, m] = spline(&t, &y, Ends::NotAKnot);
             for i in 0..t.len() {
                 let (d, dd) = (2.0 - 2.0 * t[i] + 1.5 * t[i] * t[i], -2.0 + 3.0 * t[i]);

@@ -1,6 +1,8 @@
 //! The wheel–ground model behind `D(Rc, ρ)` (docs/decisions.md, decision 7): normal loads that
 //! follow the COM, wheel-dependent slip, rolling and viscous friction.
 
+use crate::math::Real;
+
 use crate::dynamics::{Vec2, Wheels, WHEEL_SX, WHEEL_SY};
 use crate::error::{non_negative, positive, within, Error};
 use crate::math::{sqrt, tanh};
@@ -12,13 +14,13 @@ pub struct WheelGround {
     /// Apply slip `τ_eff = (1 − ρi) τi` with `ρi = min(ρmax, ρ0(t) √(N̄/Ni))`.
     pub slip: bool,
     /// Upper bound ρmax of a wheel's slip ratio, in [0, 1).
-    pub rho_max: f64,
+    pub rho_max: Real,
     /// Rolling-resistance coefficient: torque `μr Ni r tanh(θ̇/θ̇s)` (dimensionless).
-    pub mu_roll: f64,
+    pub mu_roll: Real,
     /// Smoothing speed θ̇s of the rolling resistance (rad/s), so RK4 stays accurate.
-    pub omega_s: f64,
+    pub omega_s: Real,
     /// Viscous friction at the mean load, `b (Ni/N̄) θ̇` (N·m·s/rad).
-    pub b_visc: f64,
+    pub b_visc: Real,
 }
 
 crate::fields!(WheelGround, "wheel_ground" {
@@ -74,7 +76,7 @@ impl WheelGround {
 /// `(mb + 4 mw) g`, their moments put the body weight at `c`, and they are
 /// positive for every COM inside the footprint.
 #[inline]
-pub fn normal_loads(p: &RobotParams, c: &Vec2, mb: f64) -> Wheels {
+pub fn normal_loads(p: &RobotParams, c: &Vec2, mb: Real) -> Wheels {
     let u = c[0] / (2.0 * p.a);
     let v = c[1] / (2.0 * p.b);
     let w = mb * p.g;
@@ -84,7 +86,7 @@ pub fn normal_loads(p: &RobotParams, c: &Vec2, mb: f64) -> Wheels {
 
 /// Slip ratios `ρi = min(ρmax, ρ0 √(N̄/Ni))`: a lighter wheel slips more.
 #[inline]
-pub fn slip_ratios(loads: &Wheels, rho0: f64, rho_max: f64) -> Wheels {
+pub fn slip_ratios(loads: &Wheels, rho0: Real, rho_max: Real) -> Wheels {
     let mean = loads.sum() / 4.0;
     Wheels::from_fn(|i, _| {
         let r = rho0 * sqrt(mean / loads[i]);

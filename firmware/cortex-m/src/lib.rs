@@ -5,12 +5,6 @@
 //! [`report`] prints over semihosting. The binaries in `src/bin/` put them together.
 #![no_std]
 
-#[cfg(feature = "f32")]
-compile_error!(
-    "the f32 build of the core is pending: fmwr-core is f64-only for now; \
-     the harness prints the precision with every hash so an f32 column can slot in"
-);
-
 pub mod loops;
 pub mod meter;
 pub mod report;

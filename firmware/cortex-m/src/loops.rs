@@ -15,6 +15,7 @@
 
 use fmwr_core::controller::{Controller, ControllerSpec, Kind, LearningMode, Rise, RiseGains};
 use fmwr_core::fields::Value;
+use fmwr_core::math::Real;
 use fmwr_core::scenario::{presets, ScenarioPlant};
 use fmwr_core::{Error, Vec3};
 
@@ -23,9 +24,13 @@ use fmwr_core::{Error, Vec3};
 /// refuse and accept updates, short enough for the learning mode under QEMU.
 pub const STEPS: usize = 300;
 
-/// The precision the loops run in (the core is `f64` today; an `f32` core
-/// slots in here and the hash lines say which one ran).
-pub const PRECISION: &str = "f64";
+/// The precision the loops run in (the core's `Real`; the `f32` feature of the
+/// firmware and of the core), named in every hash line.
+pub const PRECISION: &str = if fmwr_core::math::SINGLE_PRECISION {
+    "f32"
+} else {
+    "f64"
+};
 
 /// One measured controller: what the core calls it and the gains set by name.
 #[derive(Debug, Clone, Copy)]
@@ -123,8 +128,9 @@ impl Probe for NoProbe {
     }
 }
 
-/// 64-bit FNV-1a over the bytes of each `f64`'s bit pattern, least significant
-/// byte first (the convention of the C example's hash).
+/// 64-bit FNV-1a over the bytes of each real's bit pattern (8 bytes in `f64`,
+/// 4 in `f32`), least significant byte first (the convention of the C example's
+/// hash).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Fnv1a(pub u64);
 
@@ -136,7 +142,7 @@ impl Default for Fnv1a {
 
 impl Fnv1a {
     /// Fold in the bit patterns of `v`.
-    pub fn reals(&mut self, v: &[f64]) {
+    pub fn reals(&mut self, v: &[Real]) {
         for x in v {
             for byte in x.to_bits().to_le_bytes() {
                 self.0 ^= u64::from(byte);

@@ -15,6 +15,8 @@
 //! Because `G R⁻¹ Gᵀ = diag(0, 0, 0, s)` for every φ, everything the critic
 //! needs (`G û`, `ûᵀRû`, `D1 Ŵa`) is computed in the 3-dim force space.
 
+use crate::math::Real;
+
 use super::nominal::Nominal;
 use crate::basis::{grad_psi_t_times, grad_psi_times, psi, Weights, NW};
 #[cfg(feature = "learning")]
@@ -27,7 +29,7 @@ use crate::rng::Rng;
 use nalgebra::SMatrix;
 
 /// 21×21 matrix.
-pub type Mat21 = SMatrix<f64, NW, NW>;
+pub type Mat21 = SMatrix<Real, NW, NW>;
 
 crate::named_enum! {
     /// How the critic's continuous law is stepped.
@@ -57,29 +59,29 @@ crate::named_enum! {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AcGains {
     /// `R = R I4` on wheel torques
-    pub R: f64,
+    pub R: Real,
     /// diagonal of `Q` on `e` (6)
-    pub Q: [f64; 6],
+    pub Q: [Real; 6],
     /// discount γ (1/s)
-    pub gamma: f64,
+    pub gamma: Real,
     /// critic rate ηc
-    pub eta_c: f64,
+    pub eta_c: Real,
     /// actor rate toward the critic ηa1
-    pub eta_a1: f64,
+    pub eta_a1: Real,
     /// actor leakage ηa2
-    pub eta_a2: f64,
+    pub eta_a2: Real,
     /// rate of the `D1` cross term of (47), ηa
-    pub eta_a: f64,
+    pub eta_a: Real,
     /// critic forgetting β
-    pub beta: f64,
+    pub beta: Real,
     /// normalisation ν of `ρ = 1 + ν ωᵀΓω`
-    pub nu: f64,
+    pub nu: Real,
     /// robust term `λM(z) = kM ‖e‖` (docs/decisions.md, decision 15)
-    pub k_M: f64,
+    pub k_M: Real,
     /// initial `Γ = Gamma0 I`
-    pub Gamma0: f64,
+    pub Gamma0: Real,
     /// `Γ` is frozen while `tr(Γ)/21` would exceed this (docs/decisions.md, decision 28)
-    pub Gamma_max: f64,
+    pub Gamma_max: Real,
     /// include the `D1` cross term of (47)
     pub cross_term: bool,
     /// discretisation of the critic law
@@ -184,31 +186,31 @@ pub struct Extrapolation {
     /// points drawn each step, N
     pub n_points: usize,
     /// half-width of the box for position errors (m, rad)
-    pub box_pos: f64,
+    pub box_pos: Real,
     /// half-width of the box for velocity errors (m/s, rad/s)
-    pub box_vel: f64,
+    pub box_vel: Real,
     /// draw around the current error instead of around zero
     pub around_current: bool,
     /// weight of the current point ηc1
-    pub eta_c1: f64,
+    pub eta_c1: Real,
     /// weight of the extrapolated points ηc2
-    pub eta_c2: f64,
+    pub eta_c2: Real,
     /// forgetting rate βΓ of the information matrix Λ (1/s)
-    pub forgetting: f64,
+    pub forgetting: Real,
     /// prior `Λ0 = prior I`
-    pub prior: f64,
+    pub prior: Real,
     /// normalisation `ρi = 1 + ν ωiᵀωi`
-    pub nu: f64,
+    pub nu: Real,
     /// refuse actor updates whose policy is not admissible
     pub guard: bool,
     /// the guard admits a policy when every eigenvalue of the sampled closed loop has
     /// modulus below `exp(−guard_margin Δt)` (≈ continuous eigenvalues with real part
     /// below `−guard_margin`; 0: strictly stabilising; `−γ/2`: the discounted-cost test
     /// of docs/learning.md, which admits slow growth)
-    pub guard_margin: f64,
+    pub guard_margin: Real,
     /// after a refusal, jump to the critic's policy if the critic's relative Bellman
     /// residual `Σδi²/Σci²` at the points is below this and that policy is admissible
-    pub escape_tol: f64,
+    pub escape_tol: Real,
     /// seed of the point generator
     pub seed: u64,
 }
@@ -255,7 +257,7 @@ impl Extrapolation {
     pub fn validate(&self) -> Result<(), Error> {
         within(
             "n_points",
-            self.n_points as f64,
+            self.n_points as Real,
             0.0,
             10_000.0,
             "an integer in [0, 10000]",
@@ -281,7 +283,7 @@ pub struct AcOutput {
     /// `B û` (generalised force)
     pub F: Vec3,
     /// Bellman error at the current error, before the update
-    pub bellman: f64,
+    pub bellman: Real,
     /// the guard refused the actor update
     pub rejected: bool,
 }
@@ -294,7 +296,7 @@ pub struct ActorCritic {
     /// learning mode, if any
     pub extrapolation: Option<Extrapolation>,
     nominal: Nominal,
-    dt: f64,
+    dt: Real,
     W_star: Weights,
     Wc0: Weights,
     Wa0: Weights,
@@ -316,7 +318,7 @@ struct Bellman {
     /// velocity rows of `∇ψ(e)ᵀ Ŵa`, which the policy and the D1 term reuse
     gv: Vec3,
     omega: Weights,
-    cost: f64,
+    cost: Real,
 }
 
 impl ActorCritic {
@@ -325,7 +327,7 @@ impl ActorCritic {
         gains: AcGains,
         extrapolation: Option<Extrapolation>,
         nominal: Nominal,
-        dt: f64,
+        dt: Real,
         Wc0: Weights,
         Wa0: Weights,
     ) -> Result<Self, Error> {
@@ -470,19 +472,24 @@ impl ActorCritic {
 
     /// `û` in wheel torques and `B û`, for `Wa` at error `e` and heading `φ`.
     #[inline]
-    pub fn policy(&self, e: &State, phi: f64) -> (Wheels, Vec3) {
+    pub fn policy(&self, e: &State, phi: Real) -> (Wheels, Vec3) {
         self.nominal.policy(e, phi, &self.Wa)
     }
 
     /// One step: policy at the current weights, then the critic and actor updates.
-    pub fn step(&mut self, e: &State, phi: f64) -> AcOutput {
+    pub fn step(&mut self, e: &State, phi: Real) -> AcOutput {
         self.step_with_cut(e, phi, None)
     }
 
     /// [`ActorCritic::step`] when the actuators cut the last command by `Δτ` (wheel
     /// torques; `cut = (Δτ, B(φ)Δτ)`): the Bellman error at the current error uses the
     /// input the plant was given, `û + Δτ`, in `G u` and `uᵀRu` (decision 68).
-    pub fn step_with_cut(&mut self, e: &State, phi: f64, cut: Option<&(Wheels, Vec3)>) -> AcOutput {
+    pub fn step_with_cut(
+        &mut self,
+        e: &State,
+        phi: Real,
+        cut: Option<&(Wheels, Vec3)>,
+    ) -> AcOutput {
         // ∇ψ(e)ᵀŴa once: for the policy, the Bellman error and the D1 term.
         let mut here = self.bellman_at(e, &self.Wa);
         let (u, F) = self.nominal.policy_from_grad(&here.gv, phi);
@@ -526,7 +533,7 @@ impl ActorCritic {
     }
 
     /// Paper mode: Kamalapurkar et al. (2015) critic, actor (47).
-    fn update_paper(&mut self, e: &State, here: &Bellman, delta: f64) {
+    fn update_paper(&mut self, e: &State, here: &Bellman, delta: Real) {
         let gs = self.gains;
         let kappa = self.dt * gs.eta_c;
         let omega = &here.omega;
@@ -553,7 +560,7 @@ impl ActorCritic {
             };
             let new_trace = alpha * Gw.norm_squared() + sigma * self.Gamma.trace();
             // Freeze Γ rather than let forgetting blow it up without excitation.
-            if new_trace <= gs.Gamma_max * NW as f64 {
+            if new_trace <= gs.Gamma_max * NW as Real {
                 self.Gamma.ger(alpha, &Gw, &Gw, sigma);
             }
         }
@@ -563,7 +570,7 @@ impl ActorCritic {
     /// Actor (47) toward the current critic, semi-implicit in its linear part so any
     /// `ηa1 + ηa2` is stable: `(Ŵa + Δt (ηa1 Ŵc + (ηa/4) D1 Ŵa ωᵀŴc/ρ)) / (1 + Δt (ηa1 + ηa2))`.
     #[inline]
-    fn actor_step(&self, e: &State, here: &Bellman, rho: f64) -> Weights {
+    fn actor_step(&self, e: &State, here: &Bellman, rho: Real) -> Weights {
         let gs = &self.gains;
         let h = self.dt;
         let mut drive = self.Wc * gs.eta_a1;
@@ -588,7 +595,7 @@ impl ActorCritic {
         let rho0 = 1.0 + x.nu * here.omega.norm_squared();
         Phi.ger(x.eta_c1 / rho0, &here.omega, &here.omega, 1.0);
         b += here.omega * (x.eta_c1 * here.cost / rho0);
-        let w = x.eta_c2 / x.n_points as f64;
+        let w = x.eta_c2 / x.n_points as Real;
         // Relative Bellman residual of the critic at the points, for the guard's escape.
         let (mut res_num, mut res_den) = (0.0, 0.0);
         for _ in 0..x.n_points {
@@ -668,7 +675,7 @@ impl ActorCritic {
         }
         let DP = A - self.closed_loop(Wa); // = D P(Wa), lower rows only
         let Phi = Mat6::identity() + A * h - (Mat6::identity() * h + A * (0.5 * h * h)) * DP;
-        let bound = libm::exp(-margin * h);
+        let bound = crate::math::exp(-margin * h);
         match nalgebra::linalg::Schur::try_new(Phi, 1e-14, 500) {
             Some(schur) => schur
                 .complex_eigenvalues()

@@ -1,6 +1,8 @@
 //! Computed torque: nominal-model feedback linearisation with PD gains,
 //! `F = M0 (q̈r + Kd ė1 + Kp e1) + C0 q̇` with `C0 = 0`, `e1 = qr − q`, `τ = B⁺ F`.
 
+use crate::math::Real;
+
 use super::{saturate, Controller, Nominal, StepInfo};
 use crate::dynamics::{allocate, State, Vec3};
 use crate::error::{non_negative, positive, Error};
@@ -50,7 +52,7 @@ pub struct ComputedTorque {
     pub gains: PdGains,
     reference: Reference,
     nominal: Nominal,
-    torque_limit: f64,
+    torque_limit: Real,
 }
 
 impl ComputedTorque {
@@ -59,7 +61,7 @@ impl ComputedTorque {
         gains: PdGains,
         reference: Reference,
         nominal: Nominal,
-        torque_limit: f64,
+        torque_limit: Real,
     ) -> Result<Self, Error> {
         gains.validate()?;
         reference.validate()?;

@@ -12,6 +12,8 @@
 //! | `computed_torque` | nominal `M0 (q̈r + Kd ė + Kp e)` | – | – |
 //! | `super_twisting` | nominal `M0 (q̈r + λs ė1 + k1 √|s| sgn s + ∫ k2 sgn s)` | – | – |
 
+use crate::math::Real;
+
 pub mod actor_critic;
 pub mod computed_torque;
 pub mod nominal;
@@ -48,7 +50,7 @@ pub struct StepInfo {
     /// tracking error `e = x − xr`
     pub e: State,
     /// Bellman error δ at the current state (0 without a critic)
-    pub bellman: f64,
+    pub bellman: Real,
     /// the admissibility guard refused this step's actor update
     pub guard_rejected: bool,
 }
@@ -82,7 +84,7 @@ pub trait Controller {
 
 /// Clip each wheel torque to `±limit` (no-op for `limit = ∞`).
 #[inline]
-pub fn saturate(tau: &Wheels, limit: f64) -> Wheels {
+pub fn saturate(tau: &Wheels, limit: Real) -> Wheels {
     tau.map(|t| {
         if t > limit {
             limit

@@ -2,6 +2,8 @@
 //! `M0 = diag(m11, m11, m33)` and `C0 = 0`; the RL input is the 4 wheel
 //! torques with `R = r_u I4` (decision 11).
 
+use crate::math::Real;
+
 use crate::basis::{grad_psi_t_times, Weights};
 use crate::dynamics::{wheel_speeds, MassMatrix, State, Vec3, Wheels};
 use crate::error::{positive, Error};
@@ -13,18 +15,18 @@ pub struct Nominal {
     /// diagonal of `M0`
     pub m: Vec3,
     /// wheel radius (m)
-    pub r: f64,
+    pub r: Real,
     /// lever arm `L = a + b` (m)
-    pub L: f64,
+    pub L: Real,
     /// scalar of `R = r_u I4`
-    pub R: f64,
+    pub R: Real,
     /// `s = diag(M0⁻¹ B R⁻¹ Bᵀ M0⁻¹)`, the lower block of `G R⁻¹ Gᵀ`
     pub s: Vec3,
 }
 
 impl Nominal {
     /// From robot parameters (nominal mass `p.mb`) and the input weight `R`.
-    pub fn new(p: &RobotParams, R: f64) -> Result<Self, Error> {
+    pub fn new(p: &RobotParams, R: Real) -> Result<Self, Error> {
         p.validate()?;
         positive("R", R)?;
         let M0 = MassMatrix::nominal(p, p.mb);
@@ -43,14 +45,14 @@ impl Nominal {
     /// `û = −½ R⁻¹ Gᵀ ∇ψ(e)ᵀ W = −(1/(2R)) Bᵀ M0⁻¹ g_v` (`g_v`: velocity rows of
     /// `∇ψᵀW`) and the generalised force `B û = −(2/(R r²)) diag(1, 1, L²) M0⁻¹ g_v`.
     #[inline]
-    pub fn policy(&self, e: &State, phi: f64, W: &Weights) -> (Wheels, Vec3) {
+    pub fn policy(&self, e: &State, phi: Real, W: &Weights) -> (Wheels, Vec3) {
         let g = grad_psi_t_times(e, W);
         self.policy_from_grad(&Vec3::new(g[3], g[4], g[5]), phi)
     }
 
     /// [`Nominal::policy`] from `g_v` already computed.
     #[inline]
-    pub fn policy_from_grad(&self, gv: &Vec3, phi: f64) -> (Wheels, Vec3) {
+    pub fn policy_from_grad(&self, gv: &Vec3, phi: Real) -> (Wheels, Vec3) {
         let f = gv.component_div(&self.m) * (-0.5 / self.R);
         let k = 4.0 / (self.r * self.r);
         (

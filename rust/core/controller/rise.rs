@@ -9,6 +9,8 @@
 //! integral takes `anti_windup · B(φ) Δτ` before χ is formed, so with
 //! `anti_windup = 1` the command leaves the limit as soon as the error asks for less.
 
+use crate::math::Real;
+
 use crate::dynamics::Vec3;
 use crate::error::{non_negative, positive, Error};
 use crate::math::sgn;
@@ -19,14 +21,14 @@ pub struct RiseGains {
     /// λ1 (diagonal, 1/s)
     pub lambda1: Vec3,
     /// λ2 (1/s)
-    pub lambda2: f64,
+    pub lambda2: Real,
     /// β1 (N, N·m)
-    pub beta1: f64,
+    pub beta1: Real,
     /// ks (N·s/m)
-    pub ks: f64,
+    pub ks: Real,
     /// fraction of the actuators' cut that the integral gives back each control step,
     /// in [0, 1] (1: all of it; 0: no anti-windup). Not in the paper.
-    pub anti_windup: f64,
+    pub anti_windup: Real,
 }
 
 crate::fields!(RiseGains, "RiseGains" {
@@ -71,14 +73,14 @@ impl RiseGains {
 pub struct Rise {
     /// gains
     pub gains: RiseGains,
-    dt: f64,
+    dt: Real,
     e2_0: Option<Vec3>,
     integral: Vec3,
 }
 
 impl Rise {
     /// New RISE term for step `dt`.
-    pub fn new(gains: RiseGains, dt: f64) -> Result<Self, Error> {
+    pub fn new(gains: RiseGains, dt: Real) -> Result<Self, Error> {
         gains.validate()?;
         positive("dt", dt)?;
         Ok(Self {

@@ -1,5 +1,7 @@
 //! Building a controller by name: the catalogue the bindings and sweeps use.
 
+use crate::math::Real;
+
 use super::{
     AcGains, ActorCritic, ComputedTorque, Controller, Extrapolation, Nominal, PdGains, Policy,
     Rise, RiseGains, StGains, StepInfo, SuperTwisting, Tracker,
@@ -223,7 +225,7 @@ pub struct ControllerSpec {
     /// super-twisting gains
     pub st: StGains,
     /// per-wheel torque limit (N·m), ∞ for none
-    pub torque_limit: f64,
+    pub torque_limit: Real,
 }
 
 impl ControllerSpec {
@@ -243,7 +245,7 @@ impl ControllerSpec {
             rise: RiseGains::default(),
             pd: PdGains::default(),
             st: StGains::default(),
-            torque_limit: f64::INFINITY,
+            torque_limit: Real::INFINITY,
         }
     }
 
@@ -316,8 +318,8 @@ impl ControllerSpec {
         match key {
             TORQUE_LIMIT => {
                 self.torque_limit = match v {
-                    Value::Null => f64::INFINITY,
-                    v => f64::from_value(TORQUE_LIMIT, v)?,
+                    Value::Null => Real::INFINITY,
+                    v => Real::from_value(TORQUE_LIMIT, v)?,
                 }
             }
             W0 => self.w0 = InitialWeights::from_value(W0, v)?,
@@ -411,7 +413,7 @@ impl ControllerSpec {
         &self,
         reference: Reference,
         params: &RobotParams,
-        dt: f64,
+        dt: Real,
     ) -> Result<AnyController, Error> {
         let nominal = Nominal::new(params, self.ac.R)?;
         if self.kind == Kind::ComputedTorque {

@@ -15,6 +15,8 @@
 //! not chatter like first-order sliding mode. `v` is a left Riemann sum at the control
 //! step, like RISE's integral (docs/decisions.md, decision 40): `F(0)` has no `v` term.
 
+use crate::math::Real;
+
 use super::{saturate, Controller, Nominal, StepInfo};
 use crate::dynamics::{allocate, State, Vec3};
 use crate::error::{non_negative, positive, Error};
@@ -73,8 +75,8 @@ pub struct SuperTwisting {
     pub gains: StGains,
     reference: Reference,
     nominal: Nominal,
-    torque_limit: f64,
-    dt: f64,
+    torque_limit: Real,
+    dt: Real,
     /// the integral term `v` (m/s², rad/s²)
     v: Vec3,
 }
@@ -85,8 +87,8 @@ impl SuperTwisting {
         gains: StGains,
         reference: Reference,
         nominal: Nominal,
-        torque_limit: f64,
-        dt: f64,
+        torque_limit: Real,
+        dt: Real,
     ) -> Result<Self, Error> {
         gains.validate()?;
         reference.validate()?;
@@ -131,7 +133,8 @@ impl Controller for SuperTwisting {
         let s = e1d + g.lambda_s.component_mul(&e1);
         let sign = s.map(sgn);
         let w =
-            g.k1.component_mul(&s.map(|si| libm::sqrt(si.abs())).component_mul(&sign)) + self.v;
+            g.k1.component_mul(&s.map(|si| crate::math::sqrt(si.abs())).component_mul(&sign))
+                + self.v;
         self.v += g.k2.component_mul(&sign) * self.dt;
         let F_ff = self.nominal.M0_mul(&r.qdd);
         // The surface's own part (λs ė1) and the super-twisting term, as forces.
@@ -191,13 +194,13 @@ mod tests {
         let reference = Reference::default();
         let dt = 1e-3;
         let mut st =
-            SuperTwisting::new(StGains::default(), reference, nominal, f64::INFINITY, dt).unwrap();
+            SuperTwisting::new(StGains::default(), reference, nominal, Real::INFINITY, dt).unwrap();
         let d = Vec3::new(30.0, -20.0, 2.0); // N, N, N·m
         let r0 = reference.eval(0.0);
         let mut q = r0.q + Vec3::new(0.1, -0.05, 0.02);
         let mut qd = r0.qd;
         for k in 0..20_000 {
-            let t = k as f64 * dt;
+            let t = k as Real * dt;
             let x = State::new(q[0], q[1], q[2], qd[0], qd[1], qd[2]);
             let info = st.step(t, &x);
             // generalised force of the commanded torques: B τ = F (B B⁺ = I)

@@ -4,6 +4,8 @@
 //! Per step (docs/algorithm.md): reference (15) → errors → `τr` (17) → RISE (19)
 //! → policy (43) → Bellman error (46) and updates → `τ = B⁺(τr + χ) + û` (44).
 
+use crate::math::Real;
+
 use super::{saturate, ActorCritic, Controller, Nominal, Rise, StepInfo};
 use crate::basis::Weights;
 use crate::dynamics::{allocate, generalised_force, State, Vec3, Wheels};
@@ -30,7 +32,7 @@ pub struct Tracker {
     pub rise: Option<Rise>,
     /// RL part
     pub policy: Policy,
-    torque_limit: f64,
+    torque_limit: Real,
     /// the last command before the torque limit (N·m)
     last_raw: Wheels,
     /// what the actuators accepted of it, less it: ≠ 0 only where a limit cut it
@@ -44,7 +46,7 @@ impl Tracker {
         nominal: Nominal,
         rise: Option<Rise>,
         policy: Policy,
-        torque_limit: f64,
+        torque_limit: Real,
     ) -> Result<Self, Error> {
         reference.validate()?;
         if torque_limit.is_finite() {
