@@ -10,7 +10,9 @@
 #                                  through rustup, QEMU through apt-get (root only)
 #   scripts/firmware.sh --budgets  also the size table of docs/firmware.md
 #                                  (opt-level 3 and "z", with and without `learning`)
-#   scripts/firmware.sh --f32      the f32 column (pending: says so and stops)
+#
+# Both precisions run: the core in f64 (the default) and in f32 (the firmware's
+# and the core's `f32` feature), each under QEMU and as the host twin.
 #
 # Exit status: 0 passed, 1 failed, 77 skipped (the set-up could not be had; the
 # reason is printed on a line starting "SKIPPED:").
@@ -27,11 +29,7 @@ for arg in "$@"; do
   case $arg in
     --setup) SETUP=1 ;;
     --budgets) BUDGETS=1 ;;
-    --f32)
-      echo "f32: pending: fmwr-core is f64-only; the firmware's f32 feature stops the build with that message"
-      exit 0
-      ;;
-    *) echo "unknown argument $arg (valid: --setup, --budgets, --f32)" >&2; exit 2 ;;
+    *) echo "unknown argument $arg (valid: --setup, --budgets)" >&2; exit 2 ;;
   esac
 done
 
@@ -95,6 +93,31 @@ if [ ! -s "$OUT/host.hash" ] || ! diff -u "$OUT/host.hash" "$OUT/target.hash"; t
 fi
 echo "hashes: the $(wc -l <"$OUT/host.hash") hash lines of target and host are equal bit for bit"
 
+# --- f32 ----------------------------------------------------------------------
+# The same loops with the core's Real = f32: under QEMU and as the host twin
+# (the core built with its f32 feature), hashes equal bit for bit.
+echo "== f32: bench under QEMU and the host twin, both with the core's f32 feature"
+(cd $FW && cargo clippy --release --quiet --bins --features f32 -- -D warnings) || fail "clippy on firmware/cortex-m --features f32 (above)"
+(cd $FW && cargo build --release --quiet --bin bench --features f32) || fail "the f32 firmware did not build (above)"
+mkdir -p "$OUT/f32"
+cp "$BIN/bench" "$OUT/f32/bench"
+if ! runner "$OUT/f32/bench" >"$OUT/target-f32.txt" 2>>"$OUT/qemu.err"; then
+  cat "$OUT/target-f32.txt"
+  fail "the f32 firmware did not finish under QEMU (timeout ${QEMU_TIMEOUT}s)"
+fi
+cat "$OUT/target-f32.txt"
+cargo build --release --quiet -p fmwr-core --features f32 --example firmware_loops
+target/release/examples/firmware_loops >"$OUT/host-f32.txt"
+cat "$OUT/host-f32.txt"
+grep '^hash f32 ' "$OUT/target-f32.txt" >"$OUT/target-f32.hash" || true
+grep '^hash f32 ' "$OUT/host-f32.txt" >"$OUT/host-f32.hash" || true
+if [ ! -s "$OUT/host-f32.hash" ] || ! diff -u "$OUT/host-f32.hash" "$OUT/target-f32.hash"; then
+  fail "the f32 target's hashes differ from the f32 host twin's (diff above: - host, + target)"
+fi
+echo "hashes f32: the $(wc -l <"$OUT/host-f32.hash") hash lines of target and host are equal bit for bit"
+# The default build back in place for what follows (and for scripts/test.sh).
+cargo build --release --quiet --workspace --example firmware_loops
+
 # --- sizes ------------------------------------------------------------------
 ALL_BINS="bench plant_only rise_only rise_lqr rise_ac_paper rise_ac_learning computed_torque"
 sizes() { # dir label binaries...: one line per binary
@@ -111,6 +134,7 @@ sizes() { # dir label binaries...: one line per binary
 if [ -n "$SIZE" ]; then
   echo "== sizes (flash = vector table + text + rodata + data; static RAM = data + bss; the stack is in the cost lines)"
   sizes "$BIN" "opt3+learning" bench   # the one-controller binaries: --budgets
+  sizes "$OUT/f32" "f32/opt3+learning" bench
 else
   echo "sizes: neither llvm-size nor size found; not printed"
 fi
@@ -167,25 +191,28 @@ fi
 # --- the size table of docs/firmware.md -------------------------------------
 if [ $BUDGETS = 1 ] && [ -n "$SIZE" ]; then
   echo "== budgets: sizes at opt-level 3 and z, with and without the learning feature"
+  for precision in f64 f32; do
   for profile in release release-z; do
     for feat in learning none; do
       flags=(--profile "$profile" --quiet --bins)
       [ $feat = none ] && flags+=(--no-default-features)
+      [ $precision = f32 ] && flags+=(--features f32)
       (cd $FW && cargo build "${flags[@]}")
-      dir="$OUT/$profile-$feat"
+      dir="$OUT/$precision-$profile-$feat"
       mkdir -p "$dir"
       for b in "$FW/target/$TARGET/$profile"/{bench,plant_only,rise_only,rise_lqr,rise_ac_paper,rise_ac_learning,computed_torque}; do
         [ -f "$b" ] && cp "$b" "$dir/"
       done
       # shellcheck disable=SC2086
-      sizes "$dir" "$profile/$feat" $ALL_BINS
+      sizes "$dir" "$precision/$profile/$feat" $ALL_BINS
       if [ -n "$OBJDUMP" ] && [ -n "$SYMBOLIZER" ]; then
         for b in rise_only rise_ac_paper; do
           n=$(python3 $FW/panic_paths.py "$dir/$b" --objdump "$OBJDUMP" --symbolizer "$SYMBOLIZER" | sed -n 's/^step_panic_paths=//p')
-          echo "panic paths $profile/$feat $b: $n reachable from the step"
+          echo "panic paths $precision/$profile/$feat $b: $n reachable from the step"
         done
       fi
     done
+  done
   done
 fi
 echo "firmware: passed"

@@ -28,6 +28,9 @@ else
   echo "no C compiler (${CC:-cc}) found: the C example is NOT built or run (the header check still runs)"
   cargo test --workspace --release --test header
 fi
+echo "== f32 against f64: Case 1 and Case 2 for every controller (scripts/precision.sh)"
+bash scripts/precision.sh
+
 echo "== firmware: the core on a Cortex-M4F under QEMU, hashes equal to the host twin (scripts/firmware.sh)"
 # Installs the Rust target and QEMU when missing and it can; otherwise prints
 # "SKIPPED: <reason>" and exits 77, and the rest of the suite still runs.

@@ -300,6 +300,7 @@ impl Env {
     }
 
     /// The observation into `out` (`obs_len` entries), as `f32`.
+    #[allow(clippy::unnecessary_cast)] // the identity in the f32 build
     pub fn write_obs(&self, privileged: bool, out: &mut [f32]) {
         let n = self.history.len();
         for (o, v) in out[..n].iter_mut().zip(&self.history) {

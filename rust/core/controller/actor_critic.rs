@@ -305,6 +305,11 @@ pub struct ActorCritic {
     /// actor weights Ŵa
     pub Wa: Weights,
     Gamma: Mat21,
+    /// `f32` only: the critic gain is `(1 + Gamma_excess) Γ`; the paper mode's
+    /// forgetting factor `1/(1 − Δt ηc β) = 1 + 8·10⁻⁸` is below half an `f32` ulp,
+    /// so it is gathered here and folded into `Γ` once it is large (decision 92).
+    #[cfg(feature = "f32")]
+    Gamma_excess: Real,
     #[cfg(feature = "learning")]
     Lambda: Mat21,
     #[cfg(feature = "learning")]
@@ -375,6 +380,8 @@ impl ActorCritic {
             Wc: Wc0,
             Wa: Wa0,
             Gamma: Mat21::identity() * gains.Gamma0,
+            #[cfg(feature = "f32")]
+            Gamma_excess: 0.0,
             #[cfg(feature = "learning")]
             Lambda: Mat21::identity() * extrapolation.map(|x| x.prior).unwrap_or(1.0),
             #[cfg(feature = "learning")]
@@ -420,9 +427,22 @@ impl ActorCritic {
         &self.W_star
     }
 
-    /// Current critic gain Γ (paper mode).
+    /// Current critic gain Γ (paper mode; in `f32` up to the gathered forgetting
+    /// factor, at most 1 + 2⁻¹⁰, which [`ActorCritic::Gamma_scale`] gives).
     pub fn Gamma(&self) -> &Mat21 {
         &self.Gamma
+    }
+
+    /// The factor the stored `Γ` is to be multiplied by (1 in the `f64` build).
+    pub fn Gamma_scale(&self) -> Real {
+        #[cfg(feature = "f32")]
+        {
+            1.0 + self.Gamma_excess
+        }
+        #[cfg(not(feature = "f32"))]
+        {
+            1.0
+        }
     }
 
     /// Back to the initial weights and gains.
@@ -430,6 +450,10 @@ impl ActorCritic {
         self.Wc = self.Wc0;
         self.Wa = self.Wa0;
         self.Gamma = Mat21::identity() * self.gains.Gamma0;
+        #[cfg(feature = "f32")]
+        {
+            self.Gamma_excess = 0.0;
+        }
         #[cfg(feature = "learning")]
         {
             self.Lambda = Mat21::identity() * self.extrapolation.map(|x| x.prior).unwrap_or(1.0);
@@ -533,6 +557,7 @@ impl ActorCritic {
     }
 
     /// Paper mode: Kamalapurkar et al. (2015) critic, actor (47).
+    #[cfg(not(feature = "f32"))]
     fn update_paper(&mut self, e: &State, here: &Bellman, delta: Real) {
         let gs = self.gains;
         let kappa = self.dt * gs.eta_c;
@@ -562,6 +587,51 @@ impl ActorCritic {
             // Freeze Γ rather than let forgetting blow it up without excitation.
             if new_trace <= gs.Gamma_max * NW as Real {
                 self.Gamma.ger(alpha, &Gw, &Gw, sigma);
+            }
+        }
+        self.Wa = self.actor_step(e, here, rho);
+    }
+
+    /// Paper mode in `f32`: the law of the `f64` build with `Γ = c G`,
+    /// `c = 1 + Gamma_excess`. `Γ⁺ = σ Γ + α Γωωᵀ Γ` becomes `c⁺ = σ c` (the excess
+    /// `σ − 1` added exactly, not multiplied in as a rounded factor) and
+    /// `G⁺ = G + (α c / σ) GωωᵀG`; `G` absorbs `c` once the excess passes 2⁻¹⁰,
+    /// a rounding of 6·10⁻⁸ every ~10⁴ steps instead of a 25 % error in every one.
+    #[cfg(feature = "f32")]
+    fn update_paper(&mut self, e: &State, here: &Bellman, delta: Real) {
+        let gs = self.gains;
+        let kappa = self.dt * gs.eta_c;
+        let omega = &here.omega;
+        let c = 1.0 + self.Gamma_excess;
+        #[allow(clippy::op_ref)] // by reference: no 21×21 copy on the stack
+        let g = &self.Gamma * omega;
+        let Gw = g * c;
+        let s = omega.dot(&Gw);
+        let rho = 1.0 + gs.nu * s;
+        if kappa > 0.0 {
+            let kb = kappa * gs.beta;
+            // (α, σ − 1) of the f64 law, σ − 1 formed without the rounded 1 − κβ.
+            let (alpha, excess) = match gs.critic_step {
+                CriticStep::SemiImplicit => {
+                    self.Wc -= Gw * (kappa * delta / (rho + kappa * s));
+                    let f = 1.0 - kb;
+                    (-kappa / ((f * rho + kappa * s) * f), kb / f)
+                }
+                CriticStep::ExplicitEuler => {
+                    self.Wc -= Gw * (kappa * delta / rho);
+                    (-kappa / rho, kb)
+                }
+            };
+            let c_next_excess = self.Gamma_excess + excess + self.Gamma_excess * excess;
+            let a = alpha * c / (1.0 + excess);
+            let new_trace = (1.0 + c_next_excess) * (a * g.norm_squared() + self.Gamma.trace());
+            if new_trace <= gs.Gamma_max * NW as Real {
+                self.Gamma.ger(a, &g, &g, 1.0);
+                self.Gamma_excess = c_next_excess;
+                if self.Gamma_excess > 1.0 / 1024.0 {
+                    self.Gamma *= 1.0 + self.Gamma_excess;
+                    self.Gamma_excess = 0.0;
+                }
             }
         }
         self.Wa = self.actor_step(e, here, rho);
@@ -676,7 +746,14 @@ impl ActorCritic {
         let DP = A - self.closed_loop(Wa); // = D P(Wa), lower rows only
         let Phi = Mat6::identity() + A * h - (Mat6::identity() * h + A * (0.5 * h * h)) * DP;
         let bound = crate::math::exp(-margin * h);
-        match nalgebra::linalg::Schur::try_new(Phi, 1e-14, 500) {
+        // Convergence of the QR sweeps relative to the diagonal: 1e-14 in f64; an f32
+        // subdiagonal never gets below its epsilon, so asking for more fails every time.
+        let tol: Real = if crate::math::SINGLE_PRECISION {
+            Real::EPSILON
+        } else {
+            1e-14
+        };
+        match nalgebra::linalg::Schur::try_new(Phi, tol, 500) {
             Some(schur) => schur
                 .complex_eigenvalues()
                 .iter()
@@ -693,6 +770,8 @@ impl crate::checkpoint::Checkpoint for ActorCritic {
         w.f64s(self.Wc.as_slice());
         w.f64s(self.Wa.as_slice());
         w.f64s(self.Gamma.as_slice());
+        #[cfg(feature = "f32")]
+        w.f64s(&[self.Gamma_excess]);
         w.f64s(self.Lambda.as_slice());
         crate::checkpoint::Checkpoint::save(&self.rng, w);
         w.u64(self.rejections);
@@ -702,6 +781,8 @@ impl crate::checkpoint::Checkpoint for ActorCritic {
         r.f64s(self.Wc.as_mut_slice())?;
         r.f64s(self.Wa.as_mut_slice())?;
         r.f64s(self.Gamma.as_mut_slice())?;
+        #[cfg(feature = "f32")]
+        r.f64s(core::slice::from_mut(&mut self.Gamma_excess))?;
         r.f64s(self.Lambda.as_mut_slice())?;
         crate::checkpoint::Checkpoint::load(&mut self.rng, r)?;
         self.rejections = r.u64()?;
