@@ -98,8 +98,9 @@ echo "hashes: the $(wc -l <"$OUT/host.hash") hash lines of target and host are e
 # (the core built with its f32 feature), hashes equal bit for bit.
 echo "== f32: bench under QEMU and the host twin, both with the core's f32 feature"
 (cd $FW && cargo clippy --release --quiet --bins --features f32 -- -D warnings) || fail "clippy on firmware/cortex-m --features f32 (above)"
+mkdir -p "$OUT/f64" "$OUT/f32"
+cp "$BIN/bench" "$OUT/f64/bench"   # the f32 build below replaces it in $BIN
 (cd $FW && cargo build --release --quiet --bin bench --features f32) || fail "the f32 firmware did not build (above)"
-mkdir -p "$OUT/f32"
 cp "$BIN/bench" "$OUT/f32/bench"
 if ! runner "$OUT/f32/bench" >"$OUT/target-f32.txt" 2>>"$OUT/qemu.err"; then
   cat "$OUT/target-f32.txt"
@@ -133,7 +134,7 @@ sizes() { # dir label binaries...: one line per binary
 }
 if [ -n "$SIZE" ]; then
   echo "== sizes (flash = vector table + text + rodata + data; static RAM = data + bss; the stack is in the cost lines)"
-  sizes "$BIN" "opt3+learning" bench   # the one-controller binaries: --budgets
+  sizes "$OUT/f64" "opt3+learning" bench   # the one-controller binaries: --budgets
   sizes "$OUT/f32" "f32/opt3+learning" bench
 else
   echo "sizes: neither llvm-size nor size found; not printed"
