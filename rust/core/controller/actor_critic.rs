@@ -314,6 +314,11 @@ pub struct ActorCritic {
     Lambda: Mat21,
     #[cfg(feature = "learning")]
     rng: Rng,
+    /// The guard's Lyapunov certificate `X` of the last policy its Schur test admitted
+    /// (decision 93): a candidate `Φ` with `b² X − ΦᵀXΦ ≻ 0` is admitted without a
+    /// decomposition. Derived state: dropped, the next guard call decomposes.
+    #[cfg(feature = "learning")]
+    certificate: Option<Mat6>,
     /// actor updates the guard refused so far
     pub rejections: u64,
 }
@@ -386,6 +391,8 @@ impl ActorCritic {
             Lambda: Mat21::identity() * extrapolation.map(|x| x.prior).unwrap_or(1.0),
             #[cfg(feature = "learning")]
             rng: Rng::new(extrapolation.map(|x| x.seed).unwrap_or(0)),
+            #[cfg(feature = "learning")]
+            certificate: None,
             rejections: 0,
         })
     }
@@ -458,6 +465,7 @@ impl ActorCritic {
         {
             self.Lambda = Mat21::identity() * self.extrapolation.map(|x| x.prior).unwrap_or(1.0);
             self.rng = Rng::new(self.extrapolation.map(|x| x.seed).unwrap_or(0));
+            self.certificate = None;
         }
         self.rejections = 0;
     }
@@ -698,7 +706,7 @@ impl ActorCritic {
         // Actor follows the critic (no Γ here: the D1 term, if on, is normalised by ‖ω‖²).
         let rho = 1.0 + self.gains.nu * here.omega.norm_squared();
         let candidate = self.actor_step(e, here, rho);
-        if !x.guard || self.admissible(&candidate) {
+        if !x.guard || self.admissible_certified(&candidate) {
             self.Wa = candidate;
             return false;
         }
@@ -708,7 +716,8 @@ impl ActorCritic {
         // Once the critic has converged for the current policy (tiny Bellman residual
         // at the points), its own policy is a policy-iteration step (Kleinman): take it
         // if it is admissible.
-        if res_num <= x.escape_tol * res_den && self.admissible(&self.Wc) {
+        let Wc = self.Wc;
+        if res_num <= x.escape_tol * res_den && self.admissible_certified(&Wc) {
             self.Wa = self.Wc;
         }
         true
@@ -737,6 +746,14 @@ impl ActorCritic {
     /// (nalgebra's Schur decomposition).
     #[cfg(feature = "learning")]
     pub fn admissible(&self, Wa: &Weights) -> bool {
+        let (Phi, bound) = self.sampled_closed_loop(Wa);
+        Self::schur_admits(Phi, bound)
+    }
+
+    /// `Φ` of [`ActorCritic::admissible`] for the policy of `Wa`, and the bound
+    /// `exp(−guard_margin Δt)` its eigenvalues' moduli must stay below.
+    #[cfg(feature = "learning")]
+    fn sampled_closed_loop(&self, Wa: &Weights) -> (Mat6, Real) {
         let margin = self.extrapolation.map(|x| x.guard_margin).unwrap_or(0.0);
         let h = self.dt;
         let mut A = Mat6::zeros();
@@ -745,7 +762,12 @@ impl ActorCritic {
         }
         let DP = A - self.closed_loop(Wa); // = D P(Wa), lower rows only
         let Phi = Mat6::identity() + A * h - (Mat6::identity() * h + A * (0.5 * h * h)) * DP;
-        let bound = crate::math::exp(-margin * h);
+        (Phi, crate::math::exp(-margin * h))
+    }
+
+    /// Every eigenvalue of `Phi` (nalgebra's Schur decomposition) of modulus below `bound`.
+    #[cfg(feature = "learning")]
+    fn schur_admits(Phi: Mat6, bound: Real) -> bool {
         // Convergence of the QR sweeps relative to the diagonal: 1e-14 in f64; an f32
         // subdiagonal never gets below its epsilon, so asking for more fails every time.
         let tol: Real = if crate::math::SINGLE_PRECISION {
@@ -760,6 +782,54 @@ impl ActorCritic {
                 .all(|l| l.re * l.re + l.im * l.im < bound * bound),
             None => false,
         }
+    }
+
+    /// The guard of the learning mode: [`ActorCritic::admissible`] without a Schur
+    /// decomposition while the certificate of the last admitted policy covers the
+    /// candidate (decision 93). A certificate `X ≻ 0` with `b² X − ΦᵀXΦ ≻ 0` proves
+    /// every eigenvalue of `Φ` below `b` in modulus (Lyapunov), so the certified answer
+    /// is the decomposition's; only a refusal by the certificate costs a decomposition.
+    #[cfg(feature = "learning")]
+    fn admissible_certified(&mut self, Wa: &Weights) -> bool {
+        let (Phi, bound) = self.sampled_closed_loop(Wa);
+        if let Some(X) = &self.certificate {
+            if Self::certifies(X, &Phi, bound) {
+                return true;
+            }
+        }
+        let admitted = Self::schur_admits(Phi, bound);
+        if admitted {
+            self.certificate = Self::lyapunov_certificate(&(Phi / bound));
+        }
+        admitted
+    }
+
+    /// `b² X − ΦᵀXΦ` positive definite (its Cholesky factorisation exists).
+    #[cfg(feature = "learning")]
+    fn certifies(X: &Mat6, Phi: &Mat6, bound: Real) -> bool {
+        let M = X * (bound * bound) - Phi.transpose() * X * Phi;
+        M.cholesky().is_some()
+    }
+
+    /// `X = Σₖ (Aᵀ)ᵏ Aᵏ`, the solution of `X − AᵀXA = I` for a Schur-stable `A`, by
+    /// doubling (Smith): `X ← X + Aᵀ X A`, `A ← A²` until `A` has vanished. None if it
+    /// does not vanish within 2⁴⁰ steps' worth (a spectral radius too close to 1).
+    #[cfg(feature = "learning")]
+    fn lyapunov_certificate(A: &Mat6) -> Option<Mat6> {
+        let mut X = Mat6::identity();
+        let mut Ak = *A;
+        for _ in 0..40 {
+            X += Ak.transpose() * X * Ak;
+            Ak = Ak * Ak;
+            let size = Ak.amax();
+            if !size.is_finite() || !X.iter().all(|x| x.is_finite()) {
+                return None;
+            }
+            if size < Real::EPSILON {
+                return Some(X);
+            }
+        }
+        None
     }
 }
 
@@ -787,5 +857,60 @@ impl crate::checkpoint::Checkpoint for ActorCritic {
         crate::checkpoint::Checkpoint::load(&mut self.rng, r)?;
         self.rejections = r.u64()?;
         Ok(())
+    }
+}
+
+#[cfg(all(test, feature = "learning"))]
+mod tests {
+    use super::*;
+    use crate::RobotParams;
+
+    fn learner() -> ActorCritic {
+        let gains = AcGains::default();
+        let nominal = Nominal::new(&RobotParams::default(), gains.R).unwrap();
+        let W = ActorCritic::ideal(&gains, &nominal);
+        ActorCritic::new(gains, Some(Extrapolation::default()), nominal, 1e-3, W, W).unwrap()
+    }
+
+    /// The certificate of an admitted policy admits only what the Schur test admits,
+    /// admits its own policy and policies near it, and does not cover far ones.
+    #[test]
+    fn certificate_agrees_with_the_decomposition() {
+        let mut ac = learner();
+        let W = *ac.W_star();
+        let (Phi, b) = ac.sampled_closed_loop(&W);
+        let X = ActorCritic::lyapunov_certificate(&(Phi / b)).expect("W* is stabilising");
+        assert!(ActorCritic::certifies(&X, &Phi, b));
+        let mut rng = Rng::new(7);
+        let (mut certified, mut refused_by_schur) = (0, 0);
+        for k in 0..400 {
+            // perturbations from 1e-4 to ~10 (relative), some destabilising
+            let scale = 1e-4 * (10.0 as Real).powf(k as Real / 80.0);
+            let Wp = W.map(|w| {
+                w * (1.0 + scale * rng.uniform_in(-1.0, 1.0)) + scale * rng.uniform_in(-1.0, 1.0)
+            });
+            let (Phi_p, _) = ac.sampled_closed_loop(&Wp);
+            let schur = ActorCritic::schur_admits(Phi_p, b);
+            if ActorCritic::certifies(&X, &Phi_p, b) {
+                certified += 1;
+                assert!(
+                    schur,
+                    "certified a policy the decomposition refuses (scale {scale:e})"
+                );
+            }
+            if !schur {
+                refused_by_schur += 1;
+            }
+            // the cached guard gives the decomposition's answer
+            assert_eq!(ac.admissible_certified(&Wp), schur);
+        }
+        assert!(
+            certified > 50,
+            "the certificate covered only {certified} of 400"
+        );
+        assert!(
+            refused_by_schur > 0,
+            "no perturbation was large enough to destabilise"
+        );
     }
 }
