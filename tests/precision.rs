@@ -37,3 +37,32 @@ fn paper_mode_forgetting_keeps_its_rate() {
         "Γ grew by {grow_got:e}, the law by {grow_want:e}"
     );
 }
+
+/// The `f32` build's own sine and cosine against `f64`'s: at most 1.5·10⁻⁷ off (measured 7.5·10⁻⁸, below an ulp of 1) over
+/// |x| ≤ 8192 (a few ulps of 1; the polynomials' 1-ulp error plus the reduction's,
+/// which grows with |x|), and `libm`'s past that.
+#[cfg(feature = "f32")]
+#[test]
+fn f32_sincos_is_accurate() {
+    use fmwr_core::math::sincos_f32;
+    let mut worst: (f64, f32) = (0.0, 0.0);
+    let mut rng = fmwr_core::rng::Rng::new(3);
+    let mut check = |x: f32| {
+        let (s, c) = sincos_f32(x);
+        let (s64, c64) = libm::sincos(f64::from(x));
+        let err = (f64::from(s) - s64).abs().max((f64::from(c) - c64).abs());
+        if err > worst.0 {
+            worst = (err, x);
+        }
+    };
+    for i in -20_000..=20_000 {
+        check(i as f32 * 1e-4 * core::f32::consts::PI); // around 0, ±π/4, ±π/2, ±π …
+    }
+    for _ in 0..200_000 {
+        check(rng.uniform_in(-8192.0, 8192.0));
+    }
+    assert!(worst.0 < 1.5e-7, "error {:e} at x = {}", worst.0, worst.1);
+    let (s, c) = sincos_f32(1e6);
+    assert_eq!((s, c), libm::sincosf(1e6));
+    assert!(sincos_f32(f32::NAN).0.is_nan());
+}

@@ -73,11 +73,19 @@ macro_rules! unary {
     )*};
 }
 
+/// sin
+#[inline]
+pub fn sin(x: Real) -> Real {
+    sincos(x).0
+}
+
+/// cos
+#[inline]
+pub fn cos(x: Real) -> Real {
+    sincos(x).1
+}
+
 unary! {
-    /// sin
-    sin => sin, sinf;
-    /// cos
-    cos => cos, cosf;
     /// square root
     sqrt => sqrt, sqrtf;
     /// hyperbolic tangent
@@ -101,7 +109,40 @@ pub fn sincos(x: Real) -> (Real, Real) {
     }
     #[cfg(feature = "f32")]
     {
-        libm::sincosf(x)
+        sincos_f32(x)
+    }
+}
+
+/// `(sin x, cos x)` in `f32` arithmetic only (decision 94). `libm::sincosf` evaluates
+/// its kernel and argument reduction in `f64`, which a single-precision FPU does in
+/// software: 2,800 instructions per call on a Cortex-M4F, against ~60 here. Cody–Waite
+/// reduction by π/2 in three parts (the first with 8 significant bits, so `k·π/2`'s
+/// first part is exact for `|k| < 2¹⁶`) and the Cephes minimax polynomials on
+/// [−π/4, π/4]; beyond `|x| = 8192` (or for NaN and ∞) it is `libm::sincosf`'s answer.
+/// `tests/precision.rs` bounds its error against `f64`.
+#[cfg(feature = "f32")]
+#[inline]
+pub fn sincos_f32(x: f32) -> (f32, f32) {
+    const FRAC_2_PI: f32 = core::f32::consts::FRAC_2_PI;
+    const PIO2_1: f32 = 1.570_312_5;
+    const PIO2_2: f32 = 4.837_513e-4;
+    const PIO2_3: f32 = 7.549_79e-8;
+    if !(libm::fabsf(x) <= 8192.0) {
+        return libm::sincosf(x);
+    }
+    let q = x * FRAC_2_PI;
+    // nearest integer, halves away from zero (|q| < 2¹³ fits an i32)
+    let k = (q + if q >= 0.0 { 0.5 } else { -0.5 }) as i32;
+    let kf = k as f32;
+    let r = ((x - kf * PIO2_1) - kf * PIO2_2) - kf * PIO2_3;
+    let z = r * r;
+    let s = ((-1.951_529_6e-4 * z + 8.332_161e-3) * z - 1.666_665_5e-1) * z * r + r;
+    let c = ((2.443_315_7e-5 * z - 1.388_731_6e-3) * z + 4.166_664_6e-2) * z * z - 0.5 * z + 1.0;
+    match k & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
     }
 }
 
