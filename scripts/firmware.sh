@@ -183,6 +183,18 @@ else
     grep '^step' "$OUT/panic-$b.txt" || true
     [ "$n" = 0 ] || failed=1
   done
+  # The same binaries with the core in f32.
+  (cd $FW && cargo build --release --quiet --no-default-features --features f32 --bin rise_only --bin rise_ac_paper) \
+    || fail "the f32 firmware without the learning feature did not build (above)"
+  mkdir -p "$OUT/f32-no-learning"
+  cp "$BIN/rise_only" "$BIN/rise_ac_paper" "$OUT/f32-no-learning/"
+  for b in rise_only rise_ac_paper; do
+    python3 $FW/panic_paths.py "$OUT/f32-no-learning/$b" --objdump "$OBJDUMP" --symbolizer "$SYMBOLIZER" >"$OUT/panic-f32-$b.txt"
+    n=$(sed -n 's/^step_panic_paths=//p' "$OUT/panic-f32-$b.txt")
+    echo "panic paths f32 $b (opt-level 3, no learning): $n reachable from the step"
+    grep '^step' "$OUT/panic-f32-$b.txt" || true
+    [ "$n" = 0 ] || failed=1
+  done
   if [ $failed = 1 ]; then
     echo "FAILED: a panic path is reachable from a controller step (listed above)"
     exit 1

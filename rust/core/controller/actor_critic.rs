@@ -316,7 +316,7 @@ pub struct ActorCritic {
     rng: Rng,
     /// The guard's Lyapunov certificate `X` of the last policy its Schur test admitted
     /// (decision 93): a candidate `Φ` with `b² X − ΦᵀXΦ ≻ 0` is admitted without a
-    /// decomposition. Derived state: dropped, the next guard call decomposes.
+    /// decomposition. In checkpoints, so a resumed run decomposes when the original did.
     #[cfg(feature = "learning")]
     certificate: Option<Mat6>,
     /// actor updates the guard refused so far
@@ -843,6 +843,8 @@ impl crate::checkpoint::Checkpoint for ActorCritic {
         #[cfg(feature = "f32")]
         w.f64s(&[self.Gamma_excess]);
         w.f64s(self.Lambda.as_slice());
+        w.u64(u64::from(self.certificate.is_some()));
+        w.f64s(self.certificate.unwrap_or_default().as_slice());
         crate::checkpoint::Checkpoint::save(&self.rng, w);
         w.u64(self.rejections);
     }
@@ -854,6 +856,14 @@ impl crate::checkpoint::Checkpoint for ActorCritic {
         #[cfg(feature = "f32")]
         r.f64s(core::slice::from_mut(&mut self.Gamma_excess))?;
         r.f64s(self.Lambda.as_mut_slice())?;
+        let certified = r.u64()?;
+        let mut X = Mat6::zeros();
+        r.f64s(X.as_mut_slice())?;
+        self.certificate = match certified {
+            0 => None,
+            1 => Some(X),
+            _ => return r.tag("a certificate flag"),
+        };
         crate::checkpoint::Checkpoint::load(&mut self.rng, r)?;
         self.rejections = r.u64()?;
         Ok(())
