@@ -22,18 +22,18 @@
 
 use crate::dynamics::{Rot, Vec3, Wheels, WHEEL_SX};
 use crate::error::{non_negative, positive, Error};
-use crate::math::{sqrt, tanh};
+use crate::math::{sqrt, tanh, Real};
 use crate::params::RobotParams;
 
 /// The roller losses of the four wheels (all alike). All zero is none.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WheelLosses {
     /// viscous loss of the rollers (N·s/m, per wheel, on the roller surface speed)
-    pub roller_visc: f64,
+    pub roller_visc: Real,
     /// rolling-resistance coefficient of the rollers: force `μ Nᵢ` (dimensionless)
-    pub roller_mu: f64,
+    pub roller_mu: Real,
     /// smoothing speed of the rollers' rolling resistance (m/s), so RK4 stays accurate
-    pub roller_speed_s: f64,
+    pub roller_speed_s: Real,
 }
 
 crate::fields!(WheelLosses, "wheel_losses" {
@@ -77,7 +77,7 @@ impl WheelLosses {
 /// Roller surface speeds `uᵢ = √2 (v_y + φ̇ sxᵢ a)` (m/s) of the body twist
 /// `(v_x, v_y, φ̇)` (body frame).
 #[inline]
-pub fn roller_speeds(p: &RobotParams, vy_body: f64, phid: f64) -> Wheels {
+pub fn roller_speeds(p: &RobotParams, vy_body: Real, phid: Real) -> Wheels {
     let k = sqrt(2.0);
     Wheels::from_fn(|i, _| k * (vy_body + phid * WHEEL_SX[i] * p.a))
 }
@@ -131,7 +131,7 @@ crate::named_enum! {
 }
 
 /// Wheel speed (rad/s) over which a `braking` coast's torque reaches its size (tanh).
-pub const BRAKE_SPEED_S: f64 = 0.5;
+pub const BRAKE_SPEED_S: Real = 0.5;
 
 /// The drive between a command and the actuator's torque.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -139,15 +139,15 @@ pub struct Drive {
     /// what a command is
     pub command: Command,
     /// rated motor voltage (V): the voltage of `stall_torque`, `no_load_speed` and duty 1
-    pub voltage: f64,
+    pub voltage: Real,
     /// per wheel, stall torque at the wheel at the rated voltage (N·m)
-    pub stall_torque: [f64; 4],
+    pub stall_torque: [Real; 4],
     /// per wheel, no-load wheel speed at the rated voltage (rad/s)
-    pub no_load_speed: [f64; 4],
+    pub no_load_speed: [Real; 4],
     /// what a motor does at a zero command
     pub coast: Coast,
     /// the `braking` coast's torque (N·m)
-    pub brake_torque: f64,
+    pub brake_torque: Real,
 }
 
 crate::fields!(Drive, "drive" {
@@ -202,7 +202,7 @@ impl Drive {
 
     /// The torque of wheel `i`'s motor at a zero command and wheel speed `w` (rad/s).
     #[inline]
-    fn coast_torque(&self, i: usize, w: f64) -> f64 {
+    fn coast_torque(&self, i: usize, w: Real) -> Real {
         match self.coast {
             Coast::Floating => 0.0,
             Coast::Shorted => -self.stall_torque[i] * w / self.no_load_speed[i],
@@ -287,7 +287,7 @@ mod tests {
             // the power the rollers lose, from their speeds
             let vy_body = -rot.s * qd[0] + rot.c * qd[1];
             let u = roller_speeds(&p, vy_body, qd[2]);
-            let lost: f64 = (0..4)
+            let lost: Real = (0..4)
                 .map(|i| {
                     let f = wl.roller_visc * u[i] + wl.roller_mu * loads[i] * tanh(u[i] / 0.02);
                     f * u[i]

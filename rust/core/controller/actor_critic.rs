@@ -15,6 +15,8 @@
 //! Because `G R⁻¹ Gᵀ = diag(0, 0, 0, s)` for every φ, everything the critic
 //! needs (`G û`, `ûᵀRû`, `D1 Ŵa`) is computed in the 3-dim force space.
 
+use crate::math::Real;
+
 use super::nominal::Nominal;
 use crate::basis::{grad_psi_t_times, grad_psi_times, psi, Weights, NW};
 #[cfg(feature = "learning")]
@@ -27,7 +29,7 @@ use crate::rng::Rng;
 use nalgebra::SMatrix;
 
 /// 21×21 matrix.
-pub type Mat21 = SMatrix<f64, NW, NW>;
+pub type Mat21 = SMatrix<Real, NW, NW>;
 
 crate::named_enum! {
     /// How the critic's continuous law is stepped.
@@ -57,29 +59,29 @@ crate::named_enum! {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AcGains {
     /// `R = R I4` on wheel torques
-    pub R: f64,
+    pub R: Real,
     /// diagonal of `Q` on `e` (6)
-    pub Q: [f64; 6],
+    pub Q: [Real; 6],
     /// discount γ (1/s)
-    pub gamma: f64,
+    pub gamma: Real,
     /// critic rate ηc
-    pub eta_c: f64,
+    pub eta_c: Real,
     /// actor rate toward the critic ηa1
-    pub eta_a1: f64,
+    pub eta_a1: Real,
     /// actor leakage ηa2
-    pub eta_a2: f64,
+    pub eta_a2: Real,
     /// rate of the `D1` cross term of (47), ηa
-    pub eta_a: f64,
+    pub eta_a: Real,
     /// critic forgetting β
-    pub beta: f64,
+    pub beta: Real,
     /// normalisation ν of `ρ = 1 + ν ωᵀΓω`
-    pub nu: f64,
+    pub nu: Real,
     /// robust term `λM(z) = kM ‖e‖` (docs/decisions.md, decision 15)
-    pub k_M: f64,
+    pub k_M: Real,
     /// initial `Γ = Gamma0 I`
-    pub Gamma0: f64,
+    pub Gamma0: Real,
     /// `Γ` is frozen while `tr(Γ)/21` would exceed this (docs/decisions.md, decision 28)
-    pub Gamma_max: f64,
+    pub Gamma_max: Real,
     /// include the `D1` cross term of (47)
     pub cross_term: bool,
     /// discretisation of the critic law
@@ -184,31 +186,31 @@ pub struct Extrapolation {
     /// points drawn each step, N
     pub n_points: usize,
     /// half-width of the box for position errors (m, rad)
-    pub box_pos: f64,
+    pub box_pos: Real,
     /// half-width of the box for velocity errors (m/s, rad/s)
-    pub box_vel: f64,
+    pub box_vel: Real,
     /// draw around the current error instead of around zero
     pub around_current: bool,
     /// weight of the current point ηc1
-    pub eta_c1: f64,
+    pub eta_c1: Real,
     /// weight of the extrapolated points ηc2
-    pub eta_c2: f64,
+    pub eta_c2: Real,
     /// forgetting rate βΓ of the information matrix Λ (1/s)
-    pub forgetting: f64,
+    pub forgetting: Real,
     /// prior `Λ0 = prior I`
-    pub prior: f64,
+    pub prior: Real,
     /// normalisation `ρi = 1 + ν ωiᵀωi`
-    pub nu: f64,
+    pub nu: Real,
     /// refuse actor updates whose policy is not admissible
     pub guard: bool,
     /// the guard admits a policy when every eigenvalue of the sampled closed loop has
     /// modulus below `exp(−guard_margin Δt)` (≈ continuous eigenvalues with real part
     /// below `−guard_margin`; 0: strictly stabilising; `−γ/2`: the discounted-cost test
     /// of docs/learning.md, which admits slow growth)
-    pub guard_margin: f64,
+    pub guard_margin: Real,
     /// after a refusal, jump to the critic's policy if the critic's relative Bellman
     /// residual `Σδi²/Σci²` at the points is below this and that policy is admissible
-    pub escape_tol: f64,
+    pub escape_tol: Real,
     /// seed of the point generator
     pub seed: u64,
 }
@@ -255,7 +257,7 @@ impl Extrapolation {
     pub fn validate(&self) -> Result<(), Error> {
         within(
             "n_points",
-            self.n_points as f64,
+            self.n_points as Real,
             0.0,
             10_000.0,
             "an integer in [0, 10000]",
@@ -281,7 +283,7 @@ pub struct AcOutput {
     /// `B û` (generalised force)
     pub F: Vec3,
     /// Bellman error at the current error, before the update
-    pub bellman: f64,
+    pub bellman: Real,
     /// the guard refused the actor update
     pub rejected: bool,
 }
@@ -294,7 +296,7 @@ pub struct ActorCritic {
     /// learning mode, if any
     pub extrapolation: Option<Extrapolation>,
     nominal: Nominal,
-    dt: f64,
+    dt: Real,
     W_star: Weights,
     Wc0: Weights,
     Wa0: Weights,
@@ -303,10 +305,20 @@ pub struct ActorCritic {
     /// actor weights Ŵa
     pub Wa: Weights,
     Gamma: Mat21,
+    /// `f32` only: the critic gain is `(1 + Gamma_excess) Γ`; the paper mode's
+    /// forgetting factor `1/(1 − Δt ηc β) = 1 + 8·10⁻⁸` is below half an `f32` ulp,
+    /// so it is gathered here and folded into `Γ` once it is large (decision 92).
+    #[cfg(feature = "f32")]
+    Gamma_excess: Real,
     #[cfg(feature = "learning")]
     Lambda: Mat21,
     #[cfg(feature = "learning")]
     rng: Rng,
+    /// The guard's Lyapunov certificate `X` of the last policy its Schur test admitted
+    /// (decision 93): a candidate `Φ` with `b² X − ΦᵀXΦ ≻ 0` is admitted without a
+    /// decomposition. In checkpoints, so a resumed run decomposes when the original did.
+    #[cfg(feature = "learning")]
+    certificate: Option<Mat6>,
     /// actor updates the guard refused so far
     pub rejections: u64,
 }
@@ -316,7 +328,7 @@ struct Bellman {
     /// velocity rows of `∇ψ(e)ᵀ Ŵa`, which the policy and the D1 term reuse
     gv: Vec3,
     omega: Weights,
-    cost: f64,
+    cost: Real,
 }
 
 impl ActorCritic {
@@ -325,7 +337,7 @@ impl ActorCritic {
         gains: AcGains,
         extrapolation: Option<Extrapolation>,
         nominal: Nominal,
-        dt: f64,
+        dt: Real,
         Wc0: Weights,
         Wa0: Weights,
     ) -> Result<Self, Error> {
@@ -373,10 +385,14 @@ impl ActorCritic {
             Wc: Wc0,
             Wa: Wa0,
             Gamma: Mat21::identity() * gains.Gamma0,
+            #[cfg(feature = "f32")]
+            Gamma_excess: 0.0,
             #[cfg(feature = "learning")]
             Lambda: Mat21::identity() * extrapolation.map(|x| x.prior).unwrap_or(1.0),
             #[cfg(feature = "learning")]
             rng: Rng::new(extrapolation.map(|x| x.seed).unwrap_or(0)),
+            #[cfg(feature = "learning")]
+            certificate: None,
             rejections: 0,
         })
     }
@@ -418,9 +434,22 @@ impl ActorCritic {
         &self.W_star
     }
 
-    /// Current critic gain Γ (paper mode).
+    /// Current critic gain Γ (paper mode; in `f32` up to the gathered forgetting
+    /// factor, at most 1 + 2⁻¹⁰, which [`ActorCritic::Gamma_scale`] gives).
     pub fn Gamma(&self) -> &Mat21 {
         &self.Gamma
+    }
+
+    /// The factor the stored `Γ` is to be multiplied by (1 in the `f64` build).
+    pub fn Gamma_scale(&self) -> Real {
+        #[cfg(feature = "f32")]
+        {
+            1.0 + self.Gamma_excess
+        }
+        #[cfg(not(feature = "f32"))]
+        {
+            1.0
+        }
     }
 
     /// Back to the initial weights and gains.
@@ -428,10 +457,15 @@ impl ActorCritic {
         self.Wc = self.Wc0;
         self.Wa = self.Wa0;
         self.Gamma = Mat21::identity() * self.gains.Gamma0;
+        #[cfg(feature = "f32")]
+        {
+            self.Gamma_excess = 0.0;
+        }
         #[cfg(feature = "learning")]
         {
             self.Lambda = Mat21::identity() * self.extrapolation.map(|x| x.prior).unwrap_or(1.0);
             self.rng = Rng::new(self.extrapolation.map(|x| x.seed).unwrap_or(0));
+            self.certificate = None;
         }
         self.rejections = 0;
     }
@@ -470,19 +504,24 @@ impl ActorCritic {
 
     /// `û` in wheel torques and `B û`, for `Wa` at error `e` and heading `φ`.
     #[inline]
-    pub fn policy(&self, e: &State, phi: f64) -> (Wheels, Vec3) {
+    pub fn policy(&self, e: &State, phi: Real) -> (Wheels, Vec3) {
         self.nominal.policy(e, phi, &self.Wa)
     }
 
     /// One step: policy at the current weights, then the critic and actor updates.
-    pub fn step(&mut self, e: &State, phi: f64) -> AcOutput {
+    pub fn step(&mut self, e: &State, phi: Real) -> AcOutput {
         self.step_with_cut(e, phi, None)
     }
 
     /// [`ActorCritic::step`] when the actuators cut the last command by `Δτ` (wheel
     /// torques; `cut = (Δτ, B(φ)Δτ)`): the Bellman error at the current error uses the
     /// input the plant was given, `û + Δτ`, in `G u` and `uᵀRu` (decision 68).
-    pub fn step_with_cut(&mut self, e: &State, phi: f64, cut: Option<&(Wheels, Vec3)>) -> AcOutput {
+    pub fn step_with_cut(
+        &mut self,
+        e: &State,
+        phi: Real,
+        cut: Option<&(Wheels, Vec3)>,
+    ) -> AcOutput {
         // ∇ψ(e)ᵀŴa once: for the policy, the Bellman error and the D1 term.
         let mut here = self.bellman_at(e, &self.Wa);
         let (u, F) = self.nominal.policy_from_grad(&here.gv, phi);
@@ -526,7 +565,8 @@ impl ActorCritic {
     }
 
     /// Paper mode: Kamalapurkar et al. (2015) critic, actor (47).
-    fn update_paper(&mut self, e: &State, here: &Bellman, delta: f64) {
+    #[cfg(not(feature = "f32"))]
+    fn update_paper(&mut self, e: &State, here: &Bellman, delta: Real) {
         let gs = self.gains;
         let kappa = self.dt * gs.eta_c;
         let omega = &here.omega;
@@ -553,8 +593,53 @@ impl ActorCritic {
             };
             let new_trace = alpha * Gw.norm_squared() + sigma * self.Gamma.trace();
             // Freeze Γ rather than let forgetting blow it up without excitation.
-            if new_trace <= gs.Gamma_max * NW as f64 {
+            if new_trace <= gs.Gamma_max * NW as Real {
                 self.Gamma.ger(alpha, &Gw, &Gw, sigma);
+            }
+        }
+        self.Wa = self.actor_step(e, here, rho);
+    }
+
+    /// Paper mode in `f32`: the law of the `f64` build with `Γ = c G`,
+    /// `c = 1 + Gamma_excess`. `Γ⁺ = σ Γ + α Γωωᵀ Γ` becomes `c⁺ = σ c` (the excess
+    /// `σ − 1` added exactly, not multiplied in as a rounded factor) and
+    /// `G⁺ = G + (α c / σ) GωωᵀG`; `G` absorbs `c` once the excess passes 2⁻¹⁰,
+    /// a rounding of 6·10⁻⁸ every ~10⁴ steps instead of a 25 % error in every one.
+    #[cfg(feature = "f32")]
+    fn update_paper(&mut self, e: &State, here: &Bellman, delta: Real) {
+        let gs = self.gains;
+        let kappa = self.dt * gs.eta_c;
+        let omega = &here.omega;
+        let c = 1.0 + self.Gamma_excess;
+        #[allow(clippy::op_ref)] // by reference: no 21×21 copy on the stack
+        let g = &self.Gamma * omega;
+        let Gw = g * c;
+        let s = omega.dot(&Gw);
+        let rho = 1.0 + gs.nu * s;
+        if kappa > 0.0 {
+            let kb = kappa * gs.beta;
+            // (α, σ − 1) of the f64 law, σ − 1 formed without the rounded 1 − κβ.
+            let (alpha, excess) = match gs.critic_step {
+                CriticStep::SemiImplicit => {
+                    self.Wc -= Gw * (kappa * delta / (rho + kappa * s));
+                    let f = 1.0 - kb;
+                    (-kappa / ((f * rho + kappa * s) * f), kb / f)
+                }
+                CriticStep::ExplicitEuler => {
+                    self.Wc -= Gw * (kappa * delta / rho);
+                    (-kappa / rho, kb)
+                }
+            };
+            let c_next_excess = self.Gamma_excess + excess + self.Gamma_excess * excess;
+            let a = alpha * c / (1.0 + excess);
+            let new_trace = (1.0 + c_next_excess) * (a * g.norm_squared() + self.Gamma.trace());
+            if new_trace <= gs.Gamma_max * NW as Real {
+                self.Gamma.ger(a, &g, &g, 1.0);
+                self.Gamma_excess = c_next_excess;
+                if self.Gamma_excess > 1.0 / 1024.0 {
+                    self.Gamma *= 1.0 + self.Gamma_excess;
+                    self.Gamma_excess = 0.0;
+                }
             }
         }
         self.Wa = self.actor_step(e, here, rho);
@@ -563,7 +648,7 @@ impl ActorCritic {
     /// Actor (47) toward the current critic, semi-implicit in its linear part so any
     /// `ηa1 + ηa2` is stable: `(Ŵa + Δt (ηa1 Ŵc + (ηa/4) D1 Ŵa ωᵀŴc/ρ)) / (1 + Δt (ηa1 + ηa2))`.
     #[inline]
-    fn actor_step(&self, e: &State, here: &Bellman, rho: f64) -> Weights {
+    fn actor_step(&self, e: &State, here: &Bellman, rho: Real) -> Weights {
         let gs = &self.gains;
         let h = self.dt;
         let mut drive = self.Wc * gs.eta_a1;
@@ -588,7 +673,7 @@ impl ActorCritic {
         let rho0 = 1.0 + x.nu * here.omega.norm_squared();
         Phi.ger(x.eta_c1 / rho0, &here.omega, &here.omega, 1.0);
         b += here.omega * (x.eta_c1 * here.cost / rho0);
-        let w = x.eta_c2 / x.n_points as f64;
+        let w = x.eta_c2 / x.n_points as Real;
         // Relative Bellman residual of the critic at the points, for the guard's escape.
         let (mut res_num, mut res_den) = (0.0, 0.0);
         for _ in 0..x.n_points {
@@ -621,7 +706,7 @@ impl ActorCritic {
         // Actor follows the critic (no Γ here: the D1 term, if on, is normalised by ‖ω‖²).
         let rho = 1.0 + self.gains.nu * here.omega.norm_squared();
         let candidate = self.actor_step(e, here, rho);
-        if !x.guard || self.admissible(&candidate) {
+        if !x.guard || self.admissible_certified(&candidate) {
             self.Wa = candidate;
             return false;
         }
@@ -631,7 +716,8 @@ impl ActorCritic {
         // Once the critic has converged for the current policy (tiny Bellman residual
         // at the points), its own policy is a policy-iteration step (Kleinman): take it
         // if it is admissible.
-        if res_num <= x.escape_tol * res_den && self.admissible(&self.Wc) {
+        let Wc = self.Wc;
+        if res_num <= x.escape_tol * res_den && self.admissible_certified(&Wc) {
             self.Wa = self.Wc;
         }
         true
@@ -660,6 +746,14 @@ impl ActorCritic {
     /// (nalgebra's Schur decomposition).
     #[cfg(feature = "learning")]
     pub fn admissible(&self, Wa: &Weights) -> bool {
+        let (Phi, bound) = self.sampled_closed_loop(Wa);
+        Self::schur_admits(Phi, bound)
+    }
+
+    /// `Φ` of [`ActorCritic::admissible`] for the policy of `Wa`, and the bound
+    /// `exp(−guard_margin Δt)` its eigenvalues' moduli must stay below.
+    #[cfg(feature = "learning")]
+    fn sampled_closed_loop(&self, Wa: &Weights) -> (Mat6, Real) {
         let margin = self.extrapolation.map(|x| x.guard_margin).unwrap_or(0.0);
         let h = self.dt;
         let mut A = Mat6::zeros();
@@ -668,14 +762,74 @@ impl ActorCritic {
         }
         let DP = A - self.closed_loop(Wa); // = D P(Wa), lower rows only
         let Phi = Mat6::identity() + A * h - (Mat6::identity() * h + A * (0.5 * h * h)) * DP;
-        let bound = libm::exp(-margin * h);
-        match nalgebra::linalg::Schur::try_new(Phi, 1e-14, 500) {
+        (Phi, crate::math::exp(-margin * h))
+    }
+
+    /// Every eigenvalue of `Phi` (nalgebra's Schur decomposition) of modulus below `bound`.
+    #[cfg(feature = "learning")]
+    fn schur_admits(Phi: Mat6, bound: Real) -> bool {
+        // Convergence of the QR sweeps relative to the diagonal: 1e-14 in f64; an f32
+        // subdiagonal never gets below its epsilon, so asking for more fails every time.
+        let tol: Real = if crate::math::SINGLE_PRECISION {
+            Real::EPSILON
+        } else {
+            1e-14
+        };
+        match nalgebra::linalg::Schur::try_new(Phi, tol, 500) {
             Some(schur) => schur
                 .complex_eigenvalues()
                 .iter()
                 .all(|l| l.re * l.re + l.im * l.im < bound * bound),
             None => false,
         }
+    }
+
+    /// The guard of the learning mode: [`ActorCritic::admissible`] without a Schur
+    /// decomposition while the certificate of the last admitted policy covers the
+    /// candidate (decision 93). A certificate `X ≻ 0` with `b² X − ΦᵀXΦ ≻ 0` proves
+    /// every eigenvalue of `Φ` below `b` in modulus (Lyapunov), so the certified answer
+    /// is the decomposition's; only a refusal by the certificate costs a decomposition.
+    #[cfg(feature = "learning")]
+    fn admissible_certified(&mut self, Wa: &Weights) -> bool {
+        let (Phi, bound) = self.sampled_closed_loop(Wa);
+        if let Some(X) = &self.certificate {
+            if Self::certifies(X, &Phi, bound) {
+                return true;
+            }
+        }
+        let admitted = Self::schur_admits(Phi, bound);
+        if admitted {
+            self.certificate = Self::lyapunov_certificate(&(Phi / bound));
+        }
+        admitted
+    }
+
+    /// `b² X − ΦᵀXΦ` positive definite (its Cholesky factorisation exists).
+    #[cfg(feature = "learning")]
+    fn certifies(X: &Mat6, Phi: &Mat6, bound: Real) -> bool {
+        let M = X * (bound * bound) - Phi.transpose() * X * Phi;
+        M.cholesky().is_some()
+    }
+
+    /// `X = Σₖ (Aᵀ)ᵏ Aᵏ`, the solution of `X − AᵀXA = I` for a Schur-stable `A`, by
+    /// doubling (Smith): `X ← X + Aᵀ X A`, `A ← A²` until `A` has vanished. None if it
+    /// does not vanish within 2⁴⁰ steps' worth (a spectral radius too close to 1).
+    #[cfg(feature = "learning")]
+    fn lyapunov_certificate(A: &Mat6) -> Option<Mat6> {
+        let mut X = Mat6::identity();
+        let mut Ak = *A;
+        for _ in 0..40 {
+            X += Ak.transpose() * X * Ak;
+            Ak = Ak * Ak;
+            let size = Ak.amax();
+            if !size.is_finite() || !X.iter().all(|x| x.is_finite()) {
+                return None;
+            }
+            if size < Real::EPSILON {
+                return Some(X);
+            }
+        }
+        None
     }
 }
 
@@ -686,7 +840,11 @@ impl crate::checkpoint::Checkpoint for ActorCritic {
         w.f64s(self.Wc.as_slice());
         w.f64s(self.Wa.as_slice());
         w.f64s(self.Gamma.as_slice());
+        #[cfg(feature = "f32")]
+        w.f64s(&[self.Gamma_excess]);
         w.f64s(self.Lambda.as_slice());
+        w.u64(u64::from(self.certificate.is_some()));
+        w.f64s(self.certificate.unwrap_or_default().as_slice());
         crate::checkpoint::Checkpoint::save(&self.rng, w);
         w.u64(self.rejections);
     }
@@ -695,9 +853,74 @@ impl crate::checkpoint::Checkpoint for ActorCritic {
         r.f64s(self.Wc.as_mut_slice())?;
         r.f64s(self.Wa.as_mut_slice())?;
         r.f64s(self.Gamma.as_mut_slice())?;
+        #[cfg(feature = "f32")]
+        r.f64s(core::slice::from_mut(&mut self.Gamma_excess))?;
         r.f64s(self.Lambda.as_mut_slice())?;
+        let certified = r.u64()?;
+        let mut X = Mat6::zeros();
+        r.f64s(X.as_mut_slice())?;
+        self.certificate = match certified {
+            0 => None,
+            1 => Some(X),
+            _ => return r.tag("a certificate flag"),
+        };
         crate::checkpoint::Checkpoint::load(&mut self.rng, r)?;
         self.rejections = r.u64()?;
         Ok(())
+    }
+}
+
+#[cfg(all(test, feature = "learning"))]
+mod tests {
+    use super::*;
+    use crate::RobotParams;
+
+    fn learner() -> ActorCritic {
+        let gains = AcGains::default();
+        let nominal = Nominal::new(&RobotParams::default(), gains.R).unwrap();
+        let W = ActorCritic::ideal(&gains, &nominal);
+        ActorCritic::new(gains, Some(Extrapolation::default()), nominal, 1e-3, W, W).unwrap()
+    }
+
+    /// The certificate of an admitted policy admits only what the Schur test admits,
+    /// admits its own policy and policies near it, and does not cover far ones.
+    #[test]
+    fn certificate_agrees_with_the_decomposition() {
+        let mut ac = learner();
+        let W = *ac.W_star();
+        let (Phi, b) = ac.sampled_closed_loop(&W);
+        let X = ActorCritic::lyapunov_certificate(&(Phi / b)).expect("W* is stabilising");
+        assert!(ActorCritic::certifies(&X, &Phi, b));
+        let mut rng = Rng::new(7);
+        let (mut certified, mut refused_by_schur) = (0, 0);
+        for k in 0..400 {
+            // perturbations from 1e-4 to ~10 (relative), some destabilising
+            let scale = 1e-4 * (10.0 as Real).powf(k as Real / 80.0);
+            let Wp = W.map(|w| {
+                w * (1.0 + scale * rng.uniform_in(-1.0, 1.0)) + scale * rng.uniform_in(-1.0, 1.0)
+            });
+            let (Phi_p, _) = ac.sampled_closed_loop(&Wp);
+            let schur = ActorCritic::schur_admits(Phi_p, b);
+            if ActorCritic::certifies(&X, &Phi_p, b) {
+                certified += 1;
+                assert!(
+                    schur,
+                    "certified a policy the decomposition refuses (scale {scale:e})"
+                );
+            }
+            if !schur {
+                refused_by_schur += 1;
+            }
+            // the cached guard gives the decomposition's answer
+            assert_eq!(ac.admissible_certified(&Wp), schur);
+        }
+        assert!(
+            certified > 50,
+            "the certificate covered only {certified} of 400"
+        );
+        assert!(
+            refused_by_schur > 0,
+            "no perturbation was large enough to destabilise"
+        );
     }
 }
