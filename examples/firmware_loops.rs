@@ -6,6 +6,7 @@
 //!
 //! ```text
 //! cargo run --release --example firmware_loops
+//! cargo run --release -p fmwr-core --features f32 --example firmware_loops   # f32
 //! ```
 
 #[path = "../firmware/cortex-m/src/loops.rs"]

@@ -63,7 +63,7 @@ pub struct Recording {
 }
 
 impl Recording {
-    /// Real per recorded sample, with and without the 2 × 21 weights.
+    /// Reals per recorded sample, with and without the 2 × 21 weights.
     pub const fn width(weights: bool) -> usize {
         if weights {
             88
