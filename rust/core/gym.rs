@@ -263,6 +263,13 @@ impl Env {
                 applies: "fmwr.simulate and the sweep, not an environment (observations are exact)",
             });
         }
+        // The agent's actions are wheel torques scaled to the torque limit.
+        if view.drive.command != crate::wheel_losses::Command::Torque {
+            return Err(Error::NotApplicable {
+                name: "scenario.drive.command",
+                applies: "fmwr.simulate, the sweep and the stepped plant, not an environment (its actions are wheel torques; use command 'torque')",
+            });
+        }
         let dt = view.dt;
         let ctl = match base {
             Some(spec) => Some(OwnedController::new(&spec.seeded(seed), &scn, dt)?),

@@ -333,3 +333,6 @@ def test_an_env_refuses_a_scenario_whose_control_period_or_sensor_it_would_ignor
         fg.MecanumTrackEnv(scn.replace(control_dt=5 * scn.dt))
     with pytest.raises(ValueError, match="sensor"):
         fg.MecanumTrackEnv(scn.replace(sensor=fmwr.Sensor(noise_q=1e-3)))
+    # its actions are torques: a voltage or duty drive would read them as volts or duties
+    with pytest.raises(ValueError, match=r"drive\.command"):
+        fg.MecanumTrackEnv(scn.replace(drive=fmwr.Drive(command="voltage")))
