@@ -239,3 +239,27 @@ def test_a_one_element_array_is_not_a_time() -> None:
     with pytest.raises(ValueError, match="t must be"):
         fmwr.BatchController("rise_only", n=2).step(np.array([0.0]), np.zeros((2, 6)))
     assert np.all(np.isfinite(ctl.step(np.float64(0.5), np.zeros(6))))
+
+
+def test_the_batch_bindings_read_a_fortran_ordered_array_by_index() -> None:
+    # numpy hands a Fortran-ordered array to the extension as a contiguous buffer in its
+    # memory order; read that way, robot 0 would get robot 1's wheel torques. The public
+    # classes copy to C order first; the bindings must not depend on it.
+    rng = np.random.default_rng(3)
+    tau = rng.uniform(-2.0, 2.0, size=(3, 4))
+    tau_f = np.asfortranarray(tau)
+    assert not tau_f.flags.c_contiguous
+    runs = []
+    for a in (tau, tau_f):
+        plant = fmwr.BatchPlant("case2", n=3, seeds=0)
+        raw = plant._batch  # the extension's object, without the wrapper's copy
+        x, _ = raw.step(a, None)
+        series = np.ascontiguousarray(np.stack([tau, 0.5 * tau]))
+        xs, _ = raw.rollout(series if a is tau else np.asfortranarray(series))
+        runs.append((np.array(x), np.array(xs)))
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    np.testing.assert_array_equal(runs[0][1], runs[1][1])
+    x0 = np.ascontiguousarray(np.tile(fmwr.Scenario.case2().x0, (3, 1)) + rng.normal(0, 0.01, (3, 6)))
+    got = [np.array(fmwr.BatchController("rise_only", n=3, scenario="case2")._batch.step(0.0, x, None))
+           for x in (x0, np.asfortranarray(x0))]
+    np.testing.assert_array_equal(got[0], got[1])

@@ -756,3 +756,12 @@ pub fn gains_dict<'py>(py: Python<'py>, spec: &ControllerSpec) -> PyResult<Bound
     }
     Ok(d)
 }
+
+/// The elements of `a` in index (row-major) order. Not numpy's `as_slice`: it hands a
+/// Fortran-ordered array over as a slice in its memory order, which would mix up robots,
+/// steps and wheels.
+pub fn row_major<D: numpy::ndarray::Dimension>(
+    a: &numpy::ndarray::ArrayView<'_, f64, D>,
+) -> Vec<f64> {
+    a.iter().copied().collect()
+}

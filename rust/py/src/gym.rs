@@ -154,10 +154,7 @@ impl GymBatch {
                 a.shape()
             )));
         }
-        let acts: Vec<f64> = match actions.as_slice() {
-            Ok(s) => s.to_vec(),
-            Err(_) => a.iter().copied().collect(),
-        };
+        let acts = crate::convert::row_major(&a);
         let sk: Vec<bool> = skip.as_array().iter().copied().collect();
         if sk.len() != n {
             return Err(value_error(format!(

@@ -710,10 +710,7 @@ impl BatchPlantPy {
                 a.shape()
             )));
         }
-        let tau_flat: Vec<f64> = match tau.as_slice() {
-            Ok(s) => s.to_vec(),
-            Err(_) => a.iter().copied().collect(),
-        };
+        let tau_flat = crate::convert::row_major(&a);
         let out = rows_out(py, out, n, 6, "out")?;
         let mut buf = vec![0.0; n * 6];
         let batch = &mut self.batch;
@@ -758,10 +755,7 @@ impl BatchPlantPy {
                 a.shape()
             )));
         }
-        let tau_flat: Vec<f64> = match tau.as_slice() {
-            Ok(s) => s.to_vec(),
-            Err(_) => a.iter().copied().collect(),
-        };
+        let tau_flat = crate::convert::row_major(&a);
         let mut buf = vec![0.0; (steps + 1) * n * 6];
         let batch = &mut self.batch;
         let failed = py
@@ -935,10 +929,7 @@ impl BatchControllerPy {
                 a.shape()
             )));
         }
-        let xs: Vec<f64> = match x.as_slice() {
-            Ok(s) => s.to_vec(),
-            Err(_) => a.iter().copied().collect(),
-        };
+        let xs = crate::convert::row_major(&a);
         if xs.iter().any(|v| !v.is_finite()) {
             return Err(value_error("x must be finite (got NaN or inf)"));
         }
