@@ -9,7 +9,7 @@ use crate::dynamics::{
 };
 use crate::error::Error;
 use crate::params::RobotParams;
-use crate::wheel_ground::{friction_torques, normal_loads, slip_ratios, WheelGround};
+use crate::wheel_ground::{normal_loads, slip_ratios, Friction, WheelGround};
 use crate::wheel_losses::WheelLosses;
 
 /// What the plant is made of.
@@ -76,6 +76,18 @@ pub struct WheelDiagnostics {
     pub tau_eff: Wheels,
 }
 
+/// The part of the wheel–ground model an instant's exogenous inputs and the held torques
+/// fix, whatever the state.
+#[derive(Debug, Clone, Copy)]
+struct Ground {
+    loads: Wheels,
+    slip: Wheels,
+    /// `τ ⊙ (1 − ρ) + τ_ext`: the torques at the ground before friction
+    drive: Wheels,
+    /// `None` without rolling or viscous friction
+    friction: Option<Friction>,
+}
+
 /// The plant. Every method is heap-free.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Plant {
@@ -139,6 +151,17 @@ impl Plant {
         tau_ext: &Wheels,
         exo: &Exo,
     ) -> WheelDiagnostics {
+        let g = self.ground(tau, tau_ext, exo);
+        WheelDiagnostics {
+            loads: g.loads,
+            slip: g.slip,
+            tau_eff: self.tau_eff(x, rot, &g),
+        }
+    }
+
+    /// The wheel–ground model's part that does not depend on the state.
+    #[inline]
+    fn ground(&self, tau: &Wheels, tau_ext: &Wheels, exo: &Exo) -> Ground {
         let p = &self.cfg.params;
         let wg = &self.cfg.wheel_ground;
         let loads = normal_loads(p, &exo.c, exo.mb);
@@ -147,17 +170,29 @@ impl Plant {
         } else {
             Wheels::zeros()
         };
-        let mut tau_eff = tau.component_mul(&(Wheels::repeat(1.0) - slip)) + tau_ext;
-        if wg.mu_roll != 0.0 || wg.b_visc != 0.0 {
-            let qd = Vec3::new(x[3], x[4], x[5]);
-            let theta_dot = wheel_speeds_rot(rot, p.r, p.L(), &qd);
-            tau_eff += friction_torques(wg, p, &loads, &theta_dot);
-        }
-        WheelDiagnostics {
+        let friction = if wg.mu_roll != 0.0 || wg.b_visc != 0.0 {
+            Some(Friction::at(wg, p, &loads))
+        } else {
+            None
+        };
+        Ground {
             loads,
             slip,
-            tau_eff,
+            drive: tau.component_mul(&(Wheels::repeat(1.0) - slip)) + tau_ext,
+            friction,
         }
+    }
+
+    /// The torques that reach the ground in the state `x` (heading `rot`).
+    #[inline]
+    fn tau_eff(&self, x: &State, rot: Rot, g: &Ground) -> Wheels {
+        let mut tau_eff = g.drive;
+        if let Some(friction) = &g.friction {
+            let p = &self.cfg.params;
+            let qd = Vec3::new(x[3], x[4], x[5]);
+            tau_eff += friction.torques(&wheel_speeds_rot(rot, p.r, p.L(), &qd));
+        }
+        tau_eff
     }
 
     /// `q̈` from eq. (4) plus the moving-COM terms.
@@ -165,13 +200,13 @@ impl Plant {
     pub fn accel(&self, x: &State, tau: &Wheels, tau_ext: &Wheels, exo: &Exo) -> Vec3 {
         // One sincos per evaluation, shared by B, C, M and the wheel speeds.
         let rot = Rot::of(x[2]);
-        let tau_eff = self.wheels_rot(x, rot, tau, tau_ext, exo).tau_eff;
-        self.accel_of(x, rot, &tau_eff, exo)
+        let g = self.ground(tau, tau_ext, exo);
+        self.accel_of(x, rot, &self.tau_eff(x, rot, &g), &g.loads, exo)
     }
 
-    /// `q̈` given the torques that reach the ground.
+    /// `q̈` given the torques that reach the ground and the wheel loads.
     #[inline]
-    fn accel_of(&self, x: &State, rot: Rot, tau_eff: &Wheels, exo: &Exo) -> Vec3 {
+    fn accel_of(&self, x: &State, rot: Rot, tau_eff: &Wheels, loads: &Wheels, exo: &Exo) -> Vec3 {
         let p = &self.cfg.params;
         let phid = x[5];
         let mut f =
@@ -181,8 +216,7 @@ impl Plant {
         }
         if !self.cfg.wheel_losses.is_none() {
             let qd = Vec3::new(x[3], x[4], x[5]);
-            let loads = normal_loads(p, &exo.c, exo.mb);
-            f += crate::wheel_losses::roller_force(&self.cfg.wheel_losses, p, rot, &qd, &loads);
+            f += crate::wheel_losses::roller_force(&self.cfg.wheel_losses, p, rot, &qd, loads);
         }
         MassMatrix::at(p, rot, &exo.c, exo.mb).solve(&f)
     }
@@ -190,7 +224,14 @@ impl Plant {
     /// `ẋ = [q̇; q̈]`.
     #[inline]
     pub fn deriv(&self, x: &State, tau: &Wheels, tau_ext: &Wheels, exo: &Exo) -> State {
-        let a = self.accel(x, tau, tau_ext, exo);
+        self.deriv_on(x, &self.ground(tau, tau_ext, exo), exo)
+    }
+
+    /// [`Plant::deriv`] with the state-free part of the wheel–ground model given.
+    #[inline]
+    fn deriv_on(&self, x: &State, g: &Ground, exo: &Exo) -> State {
+        let rot = Rot::of(x[2]);
+        let a = self.accel_of(x, rot, &self.tau_eff(x, rot, g), &g.loads, exo);
         State::new(x[3], x[4], x[5], a[0], a[1], a[2])
     }
 
@@ -222,14 +263,23 @@ impl Plant {
     ) -> (State, WheelDiagnostics, Vec3) {
         let p = &self.cfg.params;
         let h2 = 0.5 * dt;
+        // The two middle stages share the instant t + dt/2, so they share its loads,
+        // slip and friction coefficients: three formed per step, not four.
+        let g0 = self.ground(tau, tau_ext, exo[0]);
         let rot = Rot::of(x[2]);
-        let wd = self.wheels_rot(x, rot, tau, tau_ext, exo[0]);
-        let a1 = self.accel_of(x, rot, &wd.tau_eff, exo[0]);
-        let d_true = self.M0.mul(&a1) - generalised_force(x[2], p.r, p.L(), tau);
+        let tau_eff = self.tau_eff(x, rot, &g0);
+        let a1 = self.accel_of(x, rot, &tau_eff, &g0.loads, exo[0]);
+        let d_true = self.M0.mul(&a1) - generalised_force_rot(rot, p.r, p.L(), tau);
         let k1 = State::new(x[3], x[4], x[5], a1[0], a1[1], a1[2]);
-        let k2 = self.deriv(&(x + k1 * h2), tau, tau_ext, exo[1]);
-        let k3 = self.deriv(&(x + k2 * h2), tau, tau_ext, exo[1]);
-        let k4 = self.deriv(&(x + k3 * dt), tau, tau_ext, exo[2]);
+        let g_half = self.ground(tau, tau_ext, exo[1]);
+        let k2 = self.deriv_on(&(x + k1 * h2), &g_half, exo[1]);
+        let k3 = self.deriv_on(&(x + k2 * h2), &g_half, exo[1]);
+        let k4 = self.deriv_on(&(x + k3 * dt), &self.ground(tau, tau_ext, exo[2]), exo[2]);
+        let wd = WheelDiagnostics {
+            loads: g0.loads,
+            slip: g0.slip,
+            tau_eff,
+        };
         (x + (k1 + (k2 + k3) * 2.0 + k4) * (dt / 6.0), wd, d_true)
     }
 

@@ -108,9 +108,40 @@ pub fn friction_torques(
     loads: &Wheels,
     theta_dot: &Wheels,
 ) -> Wheels {
-    let mean = loads.sum() / 4.0;
-    Wheels::from_fn(|i, _| {
-        -(wg.mu_roll * loads[i] * p.r * tanh(theta_dot[i] / wg.omega_s)
-            + wg.b_visc * loads[i] / mean * theta_dot[i])
-    })
+    Friction::at(wg, p, loads).torques(theta_dot)
+}
+
+/// The friction law at given loads: `−(μr Ni r tanh(θ̇i/θ̇s) + b (Ni/N̄) θ̇i)` with the
+/// load-dependent coefficients formed once, so the plant's step forms them once per
+/// instant instead of once per RK4 stage (the same products in the same order, so the
+/// same bits as [`friction_torques`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Friction {
+    /// `μr Ni r` (N·m)
+    roll: Wheels,
+    /// `b Ni / N̄` (N·m·s/rad)
+    visc: Wheels,
+    /// `θ̇s` (rad/s)
+    omega_s: Real,
+}
+
+impl Friction {
+    /// The coefficients at the loads `loads`.
+    #[inline]
+    pub fn at(wg: &WheelGround, p: &RobotParams, loads: &Wheels) -> Self {
+        let mean = loads.sum() / 4.0;
+        Self {
+            roll: Wheels::from_fn(|i, _| wg.mu_roll * loads[i] * p.r),
+            visc: Wheels::from_fn(|i, _| wg.b_visc * loads[i] / mean),
+            omega_s: wg.omega_s,
+        }
+    }
+
+    /// The torques at the wheel speeds `θ̇`.
+    #[inline]
+    pub fn torques(&self, theta_dot: &Wheels) -> Wheels {
+        Wheels::from_fn(|i, _| {
+            -(self.roll[i] * tanh(theta_dot[i] / self.omega_s) + self.visc[i] * theta_dot[i])
+        })
+    }
 }
