@@ -34,12 +34,14 @@ else
     rustup run "$rust" rustc --version
     # A target dir of its own: another compiler's artefacts would invalidate the main cache.
     # Thin LTO and one codegen unit only make the release build slower to compile (a
-    # quarter more CPU time here); whether this Rust accepts the code does not depend on them.
-    export CARGO_TARGET_DIR=target/msrv CARGO_PROFILE_RELEASE_LTO=false CARGO_PROFILE_RELEASE_CODEGEN_UNITS=16
+    # quarter more CPU time here); whether this Rust accepts the code does not depend on them,
+    # nor on opt-level 3 (level 1 compiles in about half the time; the tests stay fast).
+    export CARGO_TARGET_DIR=target/msrv CARGO_PROFILE_RELEASE_LTO=false CARGO_PROFILE_RELEASE_CODEGEN_UNITS=16 \
+        CARGO_PROFILE_RELEASE_OPT_LEVEL=1
     rustup run "$rust" cargo test --workspace --release --locked
     # cargo test compiles the bindings only as a test harness; the extension itself is a cdylib.
     rustup run "$rust" cargo build -p fmwr-py --release --locked
-    unset CARGO_TARGET_DIR CARGO_PROFILE_RELEASE_LTO CARGO_PROFILE_RELEASE_CODEGEN_UNITS
+    unset CARGO_TARGET_DIR CARGO_PROFILE_RELEASE_LTO CARGO_PROFILE_RELEASE_CODEGEN_UNITS CARGO_PROFILE_RELEASE_OPT_LEVEL
 fi
 
 echo "== oldest Python ($python): pytest"
@@ -65,5 +67,5 @@ else
     "$venv/bin/python" -m pip install --quiet -e ".[test]"
     # --disable-warnings: matplotlib 3.9, the last for Python 3.9, calls pyparsing names that
     # pyparsing 3.3 deprecates (hundreds of lines, hidden outside pytest); the count stays.
-    "$venv/bin/python" -m pytest -q -p no:cacheprovider --disable-warnings tests/python
+    "$venv/bin/python" -m pytest -q -n auto -p no:cacheprovider --disable-warnings tests/python
 fi
