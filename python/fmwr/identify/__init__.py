@@ -13,10 +13,7 @@ Calling the module runs :func:`identify`. Needs SciPy (``pip install 'fmwr[ident
 """
 from __future__ import annotations
 
-import sys
-import types
-from typing import Any
-
+from .._callable import make_callable
 from .baselines import KinematicBaseline, LagBaseline
 from .fit import DETERMINED_BELOW, RANK_TOLERANCE, Identification, identify
 from .logs import DriveLog, LogWarning, check_log, read_log
@@ -25,15 +22,7 @@ from .output import robot_toml, save_robot
 from .synthetic import MANOEUVRES, TRUTH, synthetic_logs, write_csv
 from .validate import PhysicsPredictor, compare_models, prediction_errors, validation_table
 
-
-class _CallableModule(types.ModuleType):
-    """This module's class: calling the module runs :func:`identify`."""
-
-    def __call__(self, *args: Any, **kwargs: Any) -> Identification:
-        return identify(*args, **kwargs)
-
-
-sys.modules[__name__].__class__ = _CallableModule
+make_callable(__name__, identify)
 
 __all__ = [
     "DESCRIPTIONS",

@@ -33,13 +33,13 @@ from __future__ import annotations
 
 import sys
 import time
-import types
 import zlib
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 from .. import _fmwr
+from .._callable import make_callable
 from ..controllers import Controller, as_controller, valid_gains
 from ..facts import STREAM_SWEEP_DRAWS, check_seed, derive_seed
 from ..progress import counter_callback, progress_bar
@@ -229,13 +229,6 @@ def sweep(
     return table
 
 
-class _CallableModule(types.ModuleType):
-    """This module's class: calling the module runs :func:`sweep`."""
-
-    def __call__(self, *args: Any, **kwargs: Any) -> SweepResult:
-        return sweep(*args, **kwargs)
-
-
-sys.modules[__name__].__class__ = _CallableModule
+make_callable(__name__, sweep)
 
 __all__ = ["KEYS", "Choice", "Distribution", "LogUniform", "Normal", "SweepResult", "Uniform", "derive_seed", "sweep"]

@@ -10,24 +10,14 @@ scenarios, and the fair form of the paper's claims (docs/tuning.md).
 held-out sets), ``fmwr.tune.evaluate`` (scores through the Rust sweep), ``fmwr.tune.front``
 (held-out fronts and the equal-error / equal-effort table) and ``fmwr.tune.figures``.
 """
-import sys
-import types
-from typing import Any
 
+from .._callable import make_callable
 from .evaluate import OBJECTIVES, Score, evaluate
 from .scenarios import HELDOUT_GROUPS, ScenarioSet, heldout_sets, training_set
 from .space import FAMILIES, Family, Param, on_bounds
 from .study import DEFAULT_BUDGET, Budget, TrialRecord, TuneResult, pareto_indices, tune
 
-
-class _CallableModule(types.ModuleType):
-    """This module's class: calling the module runs :func:`tune`."""
-
-    def __call__(self, *args: Any, **kwargs: Any) -> TuneResult:
-        return tune(*args, **kwargs)
-
-
-sys.modules[__name__].__class__ = _CallableModule
+make_callable(__name__, tune)
 
 __all__ = [
     "DEFAULT_BUDGET",
