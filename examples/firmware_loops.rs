@@ -12,7 +12,9 @@
 #[path = "../firmware/cortex-m/src/loops.rs"]
 mod loops;
 
-use loops::{closed_loop, plant_only, rise_term, NoProbe, BENCHES, PRECISION, STEPS};
+use loops::{
+    closed_loop, plant_only, rise_controller_only, rise_term, NoProbe, BENCHES, PRECISION, STEPS,
+};
 
 fn main() -> Result<(), fmwr_core::Error> {
     println!("fmwr-firmware host twin precision={PRECISION} steps={STEPS}");
@@ -28,5 +30,9 @@ fn main() -> Result<(), fmwr_core::Error> {
         rise_term(&mut NoProbe)?
     );
     println!("hash {PRECISION} plant_only state={:016x}", plant_only()?);
+    println!(
+        "hash {PRECISION} rise_controller tau={:016x}",
+        rise_controller_only(&mut NoProbe)?
+    );
     Ok(())
 }

@@ -3,7 +3,9 @@
 # Cortex-M4F, run its measuring binary under QEMU (mps2-an386, instructions
 # counted with -icount), run the host twin (examples/firmware_loops.rs), and
 # require the same torque/state hashes bit for bit; print the binaries' sizes
-# and the panic paths left in the RISE-only and paper-mode controller step.
+# and the panic paths left in the RISE-only and paper-mode controller step;
+# fail when the controller-only RISE firmware (f32, opt-level "z") has more
+# than 32,000 B of text.
 #
 #   scripts/firmware.sh            check (what scripts/test.sh runs)
 #   scripts/firmware.sh --setup    first install what is missing: the Rust target
@@ -119,8 +121,30 @@ echo "hashes f32: the $(wc -l <"$OUT/host-f32.hash") hash lines of target and ho
 # The default build back in place for what follows (and for scripts/test.sh).
 cargo build --release --quiet --workspace --example firmware_loops
 
+# --- the controller-only RISE firmware -----------------------------------------
+# What a firmware team would flash (decision 96): the typed RISE-only controller,
+# no plant, no profiles, no formatting. In f32 at opt-level "z" without learning
+# its .text must stay within the 32 kB budget (32,000 B), its torque hash must be
+# the f32 host twin's, and its step must reach no panic path.
+RISE_TEXT_BUDGET=32000
+echo "== controller-only RISE firmware (rise_controller): f32, opt-level z, no learning"
+(cd $FW && cargo build --profile release-z --quiet --no-default-features --features f32 --bin rise_controller) \
+  || fail "the controller-only RISE firmware did not build (above)"
+mkdir -p "$OUT/f32-z-no-learning"
+cp "$FW/target/$TARGET/release-z/rise_controller" "$OUT/f32-z-no-learning/"
+out=$(runner "$OUT/f32-z-no-learning/rise_controller") || fail "rise_controller did not finish under QEMU: $out"
+grep -qxF "$out" "$OUT/host-f32.hash" || fail "rise_controller printed '$out', not a hash line of the f32 host twin"
+echo "rise_controller: $out (equal to the f32 host twin's)"
+if [ -n "$SIZE" ]; then
+  text=$("$SIZE" -A "$OUT/f32-z-no-learning/rise_controller" | awk '$1==".text" {print $2}')
+  echo "rise_controller f32/release-z/none: text=$text B (budget $RISE_TEXT_BUDGET B)"
+  [ "$text" -le "$RISE_TEXT_BUDGET" ] || fail "the controller-only RISE firmware's text ($text B) exceeds $RISE_TEXT_BUDGET B"
+else
+  echo "rise_controller: neither llvm-size nor size found; the text budget is NOT checked"
+fi
+
 # --- sizes ------------------------------------------------------------------
-ALL_BINS="bench plant_only rise_only rise_lqr rise_ac_paper rise_ac_learning computed_torque"
+ALL_BINS="bench plant_only rise_only rise_lqr rise_ac_paper rise_ac_learning computed_torque rise_controller"
 sizes() { # dir label binaries...: one line per binary
   local dir=$1 label=$2 b
   shift 2
@@ -128,8 +152,9 @@ sizes() { # dir label binaries...: one line per binary
     [ -f "$dir/$b" ] || continue
     "$SIZE" -A "$dir/$b" | awk -v b="$b" -v l="$label" '
       $1==".vector_table"||$1==".text"||$1==".rodata" {flash+=$2}
+      $1==".text" {text=$2}
       $1==".data" {flash+=$2; ram+=$2} $1==".bss"||$1==".uninit" {ram+=$2}
-      END {printf "size %-22s %-18s flash=%7d static_ram=%5d\n", l, b, flash, ram}'
+      END {printf "size %-22s %-18s flash=%7d text=%7d static_ram=%5d\n", l, b, flash, text, ram}'
   done
 }
 if [ -n "$SIZE" ]; then
@@ -153,18 +178,18 @@ no_learning_checks() {
   echo "no learning: bench's $(grep -c '^hash ' "$OUT/target-no-learning.txt") hash lines equal the host twin's"
   grep -F "refused rise_ac_learning: learning='extrapolated' applies to fmwr-core built with its \`learning\` feature only" \
     "$OUT/target-no-learning.txt" || fail "bench without learning did not show the core's refusal of the learning mode"
-  for b in rise_only rise_ac_paper; do
+  for b in rise_only rise_ac_paper rise_controller; do
     out=$(runner "$OUT/no-learning/$b") || fail "$b without learning did not finish under QEMU: $out"
     grep -qxF "$out" "$OUT/host.hash" || fail "$b without learning printed '$out', not a hash line of the host twin"
     echo "no learning: $out (equal to the host twin's)"
   done
 }
 
-echo "== firmware without the learning feature: bench, rise_only, rise_ac_paper"
-(cd $FW && cargo build --release --quiet --no-default-features --bin bench --bin rise_only --bin rise_ac_paper) \
+echo "== firmware without the learning feature: bench, rise_only, rise_ac_paper, rise_controller"
+(cd $FW && cargo build --release --quiet --no-default-features --bin bench --bin rise_only --bin rise_ac_paper --bin rise_controller) \
   || fail "the firmware without the learning feature did not build (above)"
 mkdir -p "$OUT/no-learning"
-cp "$BIN/bench" "$BIN/rise_only" "$BIN/rise_ac_paper" "$OUT/no-learning/"
+cp "$BIN/bench" "$BIN/rise_only" "$BIN/rise_ac_paper" "$BIN/rise_controller" "$OUT/no-learning/"
 [ -n "$SIZE" ] && sizes "$OUT/no-learning" "opt3/no-learning" bench rise_only rise_ac_paper
 no_learning_checks
 
@@ -176,7 +201,7 @@ if [ -z "$OBJDUMP" ] || [ -z "$SYMBOLIZER" ]; then
 else
   echo "== panic paths reachable from the controller step (opt-level 3, no learning)"
   failed=0
-  for b in rise_only rise_ac_paper; do
+  for b in rise_only rise_ac_paper rise_controller; do
     python3 $FW/panic_paths.py "$OUT/no-learning/$b" --objdump "$OBJDUMP" --symbolizer "$SYMBOLIZER" >"$OUT/panic-$b.txt"
     n=$(sed -n 's/^step_panic_paths=//p' "$OUT/panic-$b.txt")
     echo "panic paths $b (opt-level 3, no learning): $n reachable from the step, $(grep -c '^other' "$OUT/panic-$b.txt" || true) elsewhere"
@@ -184,17 +209,23 @@ else
     [ "$n" = 0 ] || failed=1
   done
   # The same binaries with the core in f32.
-  (cd $FW && cargo build --release --quiet --no-default-features --features f32 --bin rise_only --bin rise_ac_paper) \
+  (cd $FW && cargo build --release --quiet --no-default-features --features f32 --bin rise_only --bin rise_ac_paper --bin rise_controller) \
     || fail "the f32 firmware without the learning feature did not build (above)"
   mkdir -p "$OUT/f32-no-learning"
-  cp "$BIN/rise_only" "$BIN/rise_ac_paper" "$OUT/f32-no-learning/"
-  for b in rise_only rise_ac_paper; do
+  cp "$BIN/rise_only" "$BIN/rise_ac_paper" "$BIN/rise_controller" "$OUT/f32-no-learning/"
+  for b in rise_only rise_ac_paper rise_controller; do
     python3 $FW/panic_paths.py "$OUT/f32-no-learning/$b" --objdump "$OBJDUMP" --symbolizer "$SYMBOLIZER" >"$OUT/panic-f32-$b.txt"
     n=$(sed -n 's/^step_panic_paths=//p' "$OUT/panic-f32-$b.txt")
     echo "panic paths f32 $b (opt-level 3, no learning): $n reachable from the step"
     grep '^step' "$OUT/panic-f32-$b.txt" || true
     [ "$n" = 0 ] || failed=1
   done
+  # The controller-only RISE firmware as budgeted (f32, opt-level z).
+  python3 $FW/panic_paths.py "$OUT/f32-z-no-learning/rise_controller" --objdump "$OBJDUMP" --symbolizer "$SYMBOLIZER" >"$OUT/panic-f32-z-rise_controller.txt"
+  n=$(sed -n 's/^step_panic_paths=//p' "$OUT/panic-f32-z-rise_controller.txt")
+  echo "panic paths f32 rise_controller (opt-level z, no learning): $n reachable from the step"
+  grep '^step' "$OUT/panic-f32-z-rise_controller.txt" || true
+  [ "$n" = 0 ] || failed=1
   if [ $failed = 1 ]; then
     echo "FAILED: a panic path is reachable from a controller step (listed above)"
     exit 1
@@ -213,13 +244,14 @@ if [ $BUDGETS = 1 ] && [ -n "$SIZE" ]; then
       (cd $FW && cargo build "${flags[@]}")
       dir="$OUT/$precision-$profile-$feat"
       mkdir -p "$dir"
-      for b in "$FW/target/$TARGET/$profile"/{bench,plant_only,rise_only,rise_lqr,rise_ac_paper,rise_ac_learning,computed_torque}; do
+      for b in "$FW/target/$TARGET/$profile"/{bench,plant_only,rise_only,rise_lqr,rise_ac_paper,rise_ac_learning,computed_torque,rise_controller}; do
         [ -f "$b" ] && cp "$b" "$dir/"
       done
       # shellcheck disable=SC2086
       sizes "$dir" "$precision/$profile/$feat" $ALL_BINS
       if [ -n "$OBJDUMP" ] && [ -n "$SYMBOLIZER" ]; then
-        for b in rise_only rise_ac_paper; do
+        for b in rise_only rise_ac_paper rise_controller; do
+          [ -f "$dir/$b" ] || continue
           n=$(python3 $FW/panic_paths.py "$dir/$b" --objdump "$OBJDUMP" --symbolizer "$SYMBOLIZER" | sed -n 's/^step_panic_paths=//p')
           echo "panic paths $precision/$profile/$feat $b: $n reachable from the step"
         done

@@ -35,7 +35,7 @@ pub fn run_single(b: &loops::Bench) -> ! {
 /// The probe of the one-controller binaries: measures nothing, but calls each
 /// part through its own out-of-line function, so that `panic_paths.py` finds the
 /// controller step's code under one symbol, [`controller_step_root`].
-struct StepRoot;
+pub struct StepRoot;
 
 impl loops::Probe for StepRoot {
     #[inline(always)]

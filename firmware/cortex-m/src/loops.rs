@@ -13,9 +13,12 @@
 //! Only `core` and `fmwr_core`: this file builds for `thumbv7em-none-eabihf`
 //! without the standard library and on the host with it.
 
-use fmwr_core::controller::{Controller, ControllerSpec, Kind, LearningMode, Rise, RiseGains};
+use fmwr_core::controller::{
+    Controller, ControllerSpec, Kind, LearningMode, Nominal, Rise, RiseGains,
+};
+use fmwr_core::dynamics::generalised_force;
 use fmwr_core::fields::Value;
-use fmwr_core::math::Real;
+use fmwr_core::math::{wide, Real};
 use fmwr_core::scenario::{presets, ScenarioPlant};
 use fmwr_core::{Error, Vec3};
 
@@ -224,6 +227,48 @@ pub fn plant_only() -> Result<u64, Error> {
     for _ in 0..STEPS {
         let x = *plant.step(&fmwr_core::Wheels::zeros())?;
         hash.reals(x.as_slice());
+    }
+    Ok(hash.0)
+}
+
+/// The RISE-only controller as a firmware would flash it (docs/decisions.md,
+/// decision 96): `rise_only`'s gains ([`BENCHES`]`[0]`) set through the core's
+/// table, built typed by `ControllerSpec::build_rise_only` (so no other kind and
+/// no actor–critic is linked), its step fed from a state buffer and writing a
+/// torque buffer, both through volatile accesses (what a sensor interrupt and a
+/// motor driver would share with the loop). What fills the state buffer here is
+/// not the plant: the nominal model `q̈ = M0⁻¹ B(φ) τ` by explicit Euler, a few
+/// lines, enough to close the loop so the torques mean something. Returns the
+/// hash of the torque stream.
+pub fn rise_controller_only(probe: &mut impl Probe) -> Result<u64, Error> {
+    let scn = presets::case2();
+    let mut spec = ControllerSpec::new(Kind::RiseOnly);
+    for (key, value) in BENCHES[0].gains {
+        spec.set(key, *value)?;
+    }
+    spec.validate()?;
+    let mut ctrl = spec.build_rise_only(scn.reference, &scn.plant.params, scn.dt)?;
+    let n = Nominal::new(&scn.plant.params, 1.0)?;
+    let mut state_buf = scn.x0;
+    let mut tau_buf = fmwr_core::Wheels::zeros();
+    let mut hash = Fnv1a::default();
+    for k in 0..STEPS {
+        let t = k as f64 * wide(scn.dt);
+        // SAFETY: both buffers are live locals, aligned and initialised; volatile
+        // only so the compiler cannot see through them to the model below.
+        let x = unsafe { core::ptr::read_volatile(&state_buf) };
+        let tau = probe.measure(Part::Controller, || ctrl.step(t, &x)).tau;
+        unsafe { core::ptr::write_volatile(&mut tau_buf, tau) };
+        hash.reals(tau.as_slice());
+        // The stand-in for the robot: one Euler step of the nominal model.
+        let tau = unsafe { core::ptr::read_volatile(&tau_buf) };
+        let qdd = generalised_force(x[2], n.r, n.L, &tau).component_div(&n.m);
+        let mut next = x;
+        for i in 0..3 {
+            next[i] += scn.dt * x[i + 3];
+            next[i + 3] += scn.dt * qdd[i];
+        }
+        unsafe { core::ptr::write_volatile(&mut state_buf, next) };
     }
     Ok(hash.0)
 }

@@ -8,6 +8,26 @@ macro_rules! say {
     ($($t:tt)*) => { cortex_m_semihosting::hprintln!($($t)*) };
 }
 
+/// Print `prefix`, `value` as 16 hexadecimal digits and a newline, without
+/// `core::fmt` (the controller-only binary's size is a budget; formatting would be
+/// most of it).
+pub fn hex_line(prefix: &[u8], value: u64) {
+    let mut digits = [0u8; 17];
+    for (i, d) in digits[..16].iter_mut().enumerate() {
+        let nibble = ((value >> (60 - 4 * i)) & 0xf) as u8;
+        *d = if nibble < 10 {
+            b'0' + nibble
+        } else {
+            b'a' + nibble - 10
+        };
+    }
+    digits[16] = b'\n';
+    if let Ok(mut out) = cortex_m_semihosting::hio::hstdout() {
+        let _ = out.write_all(prefix);
+        let _ = out.write_all(&digits);
+    }
+}
+
 /// Leave QEMU with success.
 pub fn exit_ok() -> ! {
     debug::exit(debug::EXIT_SUCCESS);
@@ -39,6 +59,9 @@ fn panic(_info: &core::panic::PanicInfo) -> ! {
 /// runner's timeout: say where it happened and exit with failure.
 #[cortex_m_rt::exception]
 unsafe fn HardFault(frame: &cortex_m_rt::ExceptionFrame) -> ! {
-    crate::say!("HARDFAULT pc={:#010x} lr={:#010x}", frame.pc(), frame.lr());
+    // `hex_line`, not `say!`: the handler is in every binary, and `core::fmt` would
+    // then be in the controller-only one too.
+    hex_line(b"HARDFAULT pc=", u64::from(frame.pc()));
+    hex_line(b"HARDFAULT lr=", u64::from(frame.lr()));
     exit_fail()
 }

@@ -34,7 +34,7 @@ pub use spec::{
     AnyController, ControllerSpec, InitialWeights, Kind, LearningMode, TABLE1_FAMILIES,
 };
 pub use super_twisting::{StGains, SuperTwisting};
-pub use tracker::{Policy, Tracker};
+pub use tracker::{NoPolicy, Policy, PolicyLaw, Tracker};
 
 /// What one controller step produced, term by term (generalised forces in N, N, N·m).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

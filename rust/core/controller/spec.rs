@@ -3,8 +3,8 @@
 use crate::math::Real;
 
 use super::{
-    AcGains, ActorCritic, ComputedTorque, Controller, Extrapolation, Nominal, PdGains, Policy,
-    Rise, RiseGains, StGains, StepInfo, SuperTwisting, Tracker,
+    AcGains, ActorCritic, ComputedTorque, Controller, Extrapolation, NoPolicy, Nominal, PdGains,
+    Policy, Rise, RiseGains, StGains, StepInfo, SuperTwisting, Tracker,
 };
 use crate::basis::{Weights, NW};
 use crate::dynamics::{State, Wheels};
@@ -433,13 +433,7 @@ impl ControllerSpec {
                 dt,
             )?));
         }
-        let rise = if self.kind.has_rise() {
-            Some(Rise::new(self.rise, dt)?)
-        } else {
-            None
-        };
-        self.ac.validate()?;
-        let W_star = ActorCritic::checked_ideal(&self.ac, &nominal)?;
+        let (rise, W_star) = self.rise_and_ideal(&nominal, dt)?;
         let policy = match self.kind {
             Kind::RiseOnly => Policy::None,
             Kind::RiseLqr | Kind::Lqr => Policy::Fixed(W_star, W_star),
@@ -466,6 +460,44 @@ impl ControllerSpec {
             policy,
             self.torque_limit,
         )?))
+    }
+
+    /// The RISE term (if the kind has one) and `W*`, with the checks every tracker
+    /// kind's build makes in this order.
+    fn rise_and_ideal(
+        &self,
+        nominal: &Nominal,
+        dt: Real,
+    ) -> Result<(Option<Rise>, Weights), Error> {
+        let rise = if self.kind.has_rise() {
+            Some(Rise::new(self.rise, dt)?)
+        } else {
+            None
+        };
+        self.ac.validate()?;
+        let W_star = ActorCritic::checked_ideal(&self.ac, nominal)?;
+        Ok((rise, W_star))
+    }
+
+    /// [`ControllerSpec::build`] for a `rise_only` spec, as its own type: the same
+    /// checks and the same bits per step, but the returned type holds no policy, so a
+    /// firmware that calls only this links neither the actor–critic nor the other
+    /// kinds (docs/decisions.md, decision 95). Refused for any other kind.
+    pub fn build_rise_only(
+        &self,
+        reference: Reference,
+        params: &RobotParams,
+        dt: Real,
+    ) -> Result<Tracker<NoPolicy>, Error> {
+        if self.kind != Kind::RiseOnly {
+            return Err(Error::NotApplicable {
+                name: "build_rise_only",
+                applies: "a rise_only spec (ControllerSpec::build builds the others)",
+            });
+        }
+        let nominal = Nominal::new(params, self.ac.R)?;
+        let (rise, _) = self.rise_and_ideal(&nominal, dt)?;
+        Tracker::new(reference, nominal, rise, NoPolicy, self.torque_limit)
     }
 
     /// `W*` for these gains and parameters (None for controllers without weights).

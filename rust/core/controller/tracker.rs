@@ -3,6 +3,12 @@
 //!
 //! Per step (docs/algorithm.md): reference (15) → errors → `τr` (17) → RISE (19)
 //! → policy (43) → Bellman error (46) and updates → `τ = B⁺(τr + χ) + û` (44).
+//!
+//! The RL part is a type parameter (docs/decisions.md, decision 95): [`Policy`],
+//! chosen at run time, for everything the catalogue builds, or [`NoPolicy`] for a
+//! RISE-only controller whose type holds no actor–critic, so a firmware that builds
+//! one with [`ControllerSpec::build_rise_only`](super::ControllerSpec::build_rise_only)
+//! links none.
 
 use crate::math::Real;
 
@@ -23,15 +29,95 @@ pub enum Policy {
     Learning(ActorCritic),
 }
 
-/// Feed-forward + RISE + RL.
+/// What the RL part of a [`Tracker`] does in one step.
+pub trait PolicyLaw {
+    /// `(û, B û, δ, guard refused)` at error `e` and heading `phi`; `cut` is the
+    /// actuators' cut of the last command, `(Δτ, B(φ)Δτ)`, when a limit acted.
+    fn act(
+        &mut self,
+        n: &Nominal,
+        e: &State,
+        phi: Real,
+        cut: Option<&(Wheels, Vec3)>,
+    ) -> (Wheels, Vec3, Real, bool);
+
+    /// `(Ŵc, Ŵa)` where it holds weights.
+    fn weights(&self) -> Option<(&Weights, &Weights)>;
+
+    /// Back to the initial internal state.
+    fn reset(&mut self);
+}
+
+impl PolicyLaw for Policy {
+    #[inline]
+    fn act(
+        &mut self,
+        n: &Nominal,
+        e: &State,
+        phi: Real,
+        cut: Option<&(Wheels, Vec3)>,
+    ) -> (Wheels, Vec3, Real, bool) {
+        match self {
+            Policy::None => NoPolicy.act(n, e, phi, cut),
+            Policy::Fixed(_, Wa) => {
+                let (u, F) = n.policy(e, phi, Wa);
+                (u, F, 0.0, false)
+            }
+            Policy::Learning(ac) => {
+                let o = ac.step_with_cut(e, phi, cut);
+                (o.u, o.F, o.bellman, o.rejected)
+            }
+        }
+    }
+
+    fn weights(&self) -> Option<(&Weights, &Weights)> {
+        match self {
+            Policy::None => None,
+            Policy::Fixed(wc, wa) => Some((wc, wa)),
+            Policy::Learning(ac) => Some((&ac.Wc, &ac.Wa)),
+        }
+    }
+
+    fn reset(&mut self) {
+        if let Policy::Learning(ac) = self {
+            ac.reset();
+        }
+    }
+}
+
+/// No RL part, as a type: the policy of a RISE-only [`Tracker`] built by
+/// [`ControllerSpec::build_rise_only`](super::ControllerSpec::build_rise_only).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct NoPolicy;
+
+impl PolicyLaw for NoPolicy {
+    #[inline]
+    fn act(
+        &mut self,
+        _n: &Nominal,
+        _e: &State,
+        _phi: Real,
+        _cut: Option<&(Wheels, Vec3)>,
+    ) -> (Wheels, Vec3, Real, bool) {
+        (Default::default(), Vec3::zeros(), 0.0, false)
+    }
+
+    fn weights(&self) -> Option<(&Weights, &Weights)> {
+        None
+    }
+
+    fn reset(&mut self) {}
+}
+
+/// Feed-forward + RISE + RL (`P`: the RL part; [`Policy`] unless typed RISE-only).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Tracker {
+pub struct Tracker<P = Policy> {
     reference: Reference,
     nominal: Nominal,
     /// RISE term, if any
     pub rise: Option<Rise>,
     /// RL part
-    pub policy: Policy,
+    pub policy: P,
     torque_limit: Real,
     /// the last command before the torque limit (N·m)
     last_raw: Wheels,
@@ -39,13 +125,13 @@ pub struct Tracker {
     excess: Wheels,
 }
 
-impl Tracker {
+impl<P: PolicyLaw> Tracker<P> {
     /// New tracker (`torque_limit = ∞` for none).
     pub fn new(
         reference: Reference,
         nominal: Nominal,
         rise: Option<Rise>,
-        policy: Policy,
+        policy: P,
         torque_limit: Real,
     ) -> Result<Self, Error> {
         reference.validate()?;
@@ -69,7 +155,7 @@ impl Tracker {
     }
 }
 
-impl Controller for Tracker {
+impl<P: PolicyLaw> Controller for Tracker<P> {
     #[inline]
     fn step(&mut self, t: f64, x: &State) -> StepInfo {
         let r = self.reference.eval(t);
@@ -99,17 +185,7 @@ impl Controller for Tracker {
             }
             None => Vec3::zeros(),
         };
-        let (u, F_rl, bellman, guard_rejected) = match &mut self.policy {
-            Policy::None => (Default::default(), Vec3::zeros(), 0.0, false),
-            Policy::Fixed(_, Wa) => {
-                let (u, F) = n.policy(&e, phi, Wa);
-                (u, F, 0.0, false)
-            }
-            Policy::Learning(ac) => {
-                let o = ac.step_with_cut(&e, phi, cut.as_ref());
-                (o.u, o.F, o.bellman, o.rejected)
-            }
-        };
+        let (u, F_rl, bellman, guard_rejected) = self.policy.act(&n, &e, phi, cut.as_ref());
         let raw = allocate(phi, n.r, n.L, &(F_ff + chi)) + u;
         let tau = saturate(&raw, self.torque_limit);
         self.last_raw = raw;
@@ -131,11 +207,7 @@ impl Controller for Tracker {
     }
 
     fn weights(&self) -> Option<(&Weights, &Weights)> {
-        match &self.policy {
-            Policy::None => None,
-            Policy::Fixed(wc, wa) => Some((wc, wa)),
-            Policy::Learning(ac) => Some((&ac.Wc, &ac.Wa)),
-        }
+        self.policy.weights()
     }
 
     fn reset(&mut self) {
@@ -144,9 +216,7 @@ impl Controller for Tracker {
         if let Some(r) = &mut self.rise {
             r.reset();
         }
-        if let Policy::Learning(ac) = &mut self.policy {
-            ac.reset();
-        }
+        self.policy.reset();
     }
 }
 

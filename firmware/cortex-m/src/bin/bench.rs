@@ -8,7 +8,8 @@ use cortex_m_rt::entry;
 use fmwr_core::controller::{AnyController, LearningMode};
 use fmwr_core::scenario::ScenarioPlant;
 use fmwr_firmware::loops::{
-    build, closed_loop, plant_only, rise_term, Part, BENCHES, PRECISION, STEPS,
+    build, closed_loop, plant_only, rise_controller_only, rise_term, Part, BENCHES, PRECISION,
+    STEPS,
 };
 use fmwr_firmware::meter::{static_ram, Meter, Stats, PAINT_DEPTH};
 use fmwr_firmware::report::{exit_fail, exit_ok};
@@ -92,6 +93,21 @@ fn main() -> ! {
         Ok(h) => say!("hash {} plant_only state={:016x}", PRECISION, h),
         Err(e) => {
             say!("error plant_only: {}", e);
+            exit_fail();
+        }
+    }
+    match rise_controller_only(&mut meter) {
+        Ok(h) => {
+            print_part(
+                &mut meter,
+                "rise_controller",
+                Part::Controller,
+                "controller",
+            );
+            say!("hash {} rise_controller tau={:016x}", PRECISION, h);
+        }
+        Err(e) => {
+            say!("error rise_controller: {}", e);
             exit_fail();
         }
     }
