@@ -9,8 +9,8 @@
 //! precision the core has (docs/decisions.md, decision 97). In `f32` the rounding
 //! changes nothing, and the line must equal `case1`'s bit for bit (checked here:
 //! the loop is `sim::run`'s). In `f64` it is what an `f32` build's plant cannot
-//! avoid: a heading of 26 rad held in `f32` loses a biased 10⁻⁷ rad per step, a
-//! drift the controllers then track. Comparing `f32` with it isolates what the
+//! avoid: a heading of 12–26 rad held in `f32` loses 2.7·10⁻⁷ rad per step, always
+//! the same sign, a drift the controllers then track. Comparing `f32` with it isolates what the
 //! `f32` core itself changes.
 //!
 //! ```text

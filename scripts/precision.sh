@@ -8,8 +8,8 @@
 #
 # Case 1 is compared with the f64 core whose simulated plant stores its state in
 # f32 (`case1_f32_state`, decision 97): a Case 1 run's heading grows to 26 rad,
-# where f32 holds it to 1.9e-6 rad, and the plant's per-step increment of ~5e-4
-# rad rounds with the same sign step after step, a drift every controller then
+# where f32 holds it to 1.9e-6 rad, and the plant's per-step increment of 5e-4
+# rad rounds by -2.7e-7 rad step after step, a drift every controller then
 # tracks. That is the simulated robot's, not the controller's; the f32 core must
 # be within 5 % of f64 given it. How much it alone moves f64 is printed.
 set -euo pipefail

@@ -5,7 +5,7 @@
 #![no_main]
 
 use cortex_m_rt::entry;
-use fmwr_core::controller::{AnyController, LearningMode};
+use fmwr_core::controller::{AnyController, LearningMode, NoPolicy, Tracker};
 use fmwr_core::scenario::ScenarioPlant;
 use fmwr_firmware::loops::{
     build, closed_loop, plant_only, rise_controller_only, rise_term, Part, BENCHES, PRECISION,
@@ -38,7 +38,7 @@ fn main() -> ! {
     let cp = cortex_m::Peripherals::take().unwrap_or_else(|| exit_fail());
     let mut meter = Meter::new(cp.SYST);
     say!(
-        "fmwr-firmware precision={} steps={} insn_per_tick={} probe_overhead_ticks={} paint_depth={} static_ram_bytes={} any_controller_bytes={} scenario_plant_bytes={} learning={}",
+        "fmwr-firmware precision={} steps={} insn_per_tick={} probe_overhead_ticks={} paint_depth={} static_ram_bytes={} any_controller_bytes={} rise_only_typed_bytes={} scenario_plant_bytes={} learning={}",
         PRECISION,
         STEPS,
         meter.insn_per_tick,
@@ -46,6 +46,7 @@ fn main() -> ! {
         PAINT_DEPTH,
         static_ram(),
         core::mem::size_of::<AnyController>(),
+        core::mem::size_of::<Tracker<NoPolicy>>(),
         core::mem::size_of::<ScenarioPlant>(),
         cfg!(feature = "learning")
     );
