@@ -130,9 +130,20 @@ _LOSSES = PRESETS["default"]["wheel_losses"]
 _DRIVE = PRESETS["default"]["drive"]
 
 
+def _wheels4(v: Any, name: str) -> Tuple[float, ...]:
+    if isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_)):
+        v = (v,) * 4
+    return reals(v, name, 4, "one per wheel (fmwr's order), or one number")
+
+
+#: The fields of :class:`WheelLosses` that hold one value per wheel.
+_PER_WHEEL_LOSSES = ("mu_roll_scale", "b_visc_scale")
+
+
 @dataclass(frozen=True)
 class WheelLosses:
-    """Roller losses of the Mecanum wheels (docs/identify.md); defaults: none (the paper's).
+    """Roller losses of the Mecanum wheels, and each wheel's own friction
+    (docs/identify.md); defaults: none, every wheel alike (the paper's).
 
     A roller spins only when its wheel's contact point moves sideways (body frame), at
     ``u = √2 v_lateral``; it loses ``f u`` with ``f = roller_visc u + roller_mu N tanh(u /
@@ -143,24 +154,26 @@ class WheelLosses:
         roller_visc: viscous loss per wheel, N·s/m (≥ 0).
         roller_mu: rolling-resistance coefficient of the rollers (≥ 0).
         roller_speed_s: smoothing speed of that resistance, m/s (> 0).
+        mu_roll_scale: per wheel (fmwr's order), the factor on :attr:`WheelGround.mu_roll`:
+            wheel i's Coulomb coefficient is ``mu_roll · mu_roll_scale[i]`` (≥ 0; 1: the common value).
+        b_visc_scale: per wheel, the factor on :attr:`WheelGround.b_visc` (≥ 0; 1: the common value).
     """
 
     roller_visc: float = _LOSSES["roller_visc"]
     roller_mu: float = _LOSSES["roller_mu"]
     roller_speed_s: float = _LOSSES["roller_speed_s"]
+    mu_roll_scale: Tuple[float, ...] = tuple(_LOSSES["mu_roll_scale"])
+    b_visc_scale: Tuple[float, ...] = tuple(_LOSSES["b_visc_scale"])
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            object.__setattr__(self, f.name, real(getattr(self, f.name), f"wheel_losses.{f.name}"))
+            name = f"wheel_losses.{f.name}"
+            v = getattr(self, f.name)
+            object.__setattr__(self, f.name, _wheels4(v, name) if f.name in _PER_WHEEL_LOSSES else real(v, name))
 
     def to_dict(self) -> Dict[str, Any]:
-        return {f.name: float(getattr(self, f.name)) for f in fields(self)}
-
-
-def _wheels4(v: Any, name: str) -> Tuple[float, ...]:
-    if isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_)):
-        v = (v,) * 4
-    return reals(v, name, 4, "one per wheel (fmwr's order), or one number")
+        return {f.name: list(getattr(self, f.name)) if f.name in _PER_WHEEL_LOSSES else float(getattr(self, f.name))
+                for f in fields(self)}
 
 
 @dataclass(frozen=True)

@@ -151,7 +151,7 @@ impl Plant {
         if wg.mu_roll != 0.0 || wg.b_visc != 0.0 {
             let qd = Vec3::new(x[3], x[4], x[5]);
             let theta_dot = wheel_speeds_rot(rot, p.r, p.L(), &qd);
-            tau_eff += friction_torques(wg, p, &loads, &theta_dot);
+            tau_eff += friction_torques(wg, &self.cfg.wheel_losses, p, &loads, &theta_dot);
         }
         WheelDiagnostics {
             loads,

@@ -7,6 +7,7 @@ use crate::dynamics::{Vec2, Wheels, WHEEL_SX, WHEEL_SY};
 use crate::error::{non_negative, positive, within, Error};
 use crate::math::{sqrt, tanh};
 use crate::params::RobotParams;
+use crate::wheel_losses::WheelLosses;
 
 /// Wheel–ground parameters. All zero (see [`WheelGround::none`]) is the ideal plant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -100,17 +101,66 @@ pub fn slip_ratios(loads: &Wheels, rho0: Real, rho_max: Real) -> Wheels {
     })
 }
 
-/// Friction torques on the wheels (N·m), opposing the wheel speeds `θ̇`.
+/// Friction torques on the wheels (N·m), opposing the wheel speeds `θ̇`. Wheel i's
+/// coefficients are the common `mu_roll`, `b_visc` times its factor in `per_wheel`
+/// (decision 101); a factor of 1 multiplies exactly, so unit factors give the bits of
+/// one common value.
 #[inline]
 pub fn friction_torques(
     wg: &WheelGround,
+    per_wheel: &WheelLosses,
     p: &RobotParams,
     loads: &Wheels,
     theta_dot: &Wheels,
 ) -> Wheels {
     let mean = loads.sum() / 4.0;
     Wheels::from_fn(|i, _| {
-        -(wg.mu_roll * loads[i] * p.r * tanh(theta_dot[i] / wg.omega_s)
-            + wg.b_visc * loads[i] / mean * theta_dot[i])
+        let mu = wg.mu_roll * per_wheel.mu_roll_scale[i];
+        let b = wg.b_visc * per_wheel.b_visc_scale[i];
+        -(mu * loads[i] * p.r * tanh(theta_dot[i] / wg.omega_s) + b * loads[i] / mean * theta_dot[i])
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn per_wheel_factors_scale_each_wheel_alone() {
+        let p = RobotParams::default();
+        let wg = WheelGround::default_cases();
+        let loads = Wheels::new(28.0, 31.0, 35.0, 40.0);
+        let w = Wheels::new(3.0, -2.0, 0.2, -7.0);
+        // unit factors: the one common value, bit for bit (the paper's plant)
+        let common = friction_torques(&wg, &WheelLosses::none(), &p, &loads, &w);
+        let mean = loads.sum() / 4.0;
+        for i in 0..4 {
+            let want = -(wg.mu_roll * loads[i] * p.r * tanh(w[i] / wg.omega_s)
+                + wg.b_visc * loads[i] / mean * w[i]);
+            assert_eq!(common[i].to_bits(), want.to_bits());
+        }
+        // wheel 2's Coulomb doubled and wheel 4's viscous friction off: only those change
+        let mut per = WheelLosses::none();
+        per.mu_roll_scale[1] = 2.0;
+        per.b_visc_scale[3] = 0.0;
+        let t = friction_torques(&wg, &per, &p, &loads, &w);
+        assert_eq!(t[0], common[0]);
+        assert_eq!(t[2], common[2]);
+        let coulomb = |i: usize| -wg.mu_roll * loads[i] * p.r * tanh(w[i] / wg.omega_s);
+        assert!((t[1] - (common[1] + coulomb(1))).abs() < 1e-15);
+        assert!((t[3] - coulomb(3)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_negative_factor_is_refused_by_name() {
+        let mut per = WheelLosses::none();
+        per.b_visc_scale[2] = -0.5;
+        assert!(matches!(
+            per.validate(),
+            Err(Error::InvalidParameter {
+                name: "b_visc_scale",
+                ..
+            })
+        ));
+    }
 }

@@ -25,7 +25,9 @@ use crate::error::{non_negative, positive, Error};
 use crate::math::{sqrt, tanh, Real};
 use crate::params::RobotParams;
 
-/// The roller losses of the four wheels (all alike). All zero is none.
+/// The roller losses of the four wheels (all alike), and how each wheel's own friction
+/// differs from the common [`WheelGround`](crate::wheel_ground::WheelGround) value.
+/// All zero losses and unit factors is none.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WheelLosses {
     /// viscous loss of the rollers (N·s/m, per wheel, on the roller surface speed)
@@ -34,12 +36,19 @@ pub struct WheelLosses {
     pub roller_mu: Real,
     /// smoothing speed of the rollers' rolling resistance (m/s), so RK4 stays accurate
     pub roller_speed_s: Real,
+    /// per wheel, the factor on the wheel–ground `mu_roll` (Coulomb): wheel i's is
+    /// `mu_roll · mu_roll_scale[i]` (decision 101; 1 = the common value)
+    pub mu_roll_scale: [Real; 4],
+    /// per wheel, the factor on the wheel–ground `b_visc` (viscous), as `mu_roll_scale`
+    pub b_visc_scale: [Real; 4],
 }
 
 crate::fields!(WheelLosses, "wheel_losses" {
     "roller_visc" => roller_visc,
     "roller_mu" => roller_mu,
     "roller_speed_s" => roller_speed_s,
+    "mu_roll_scale" => mu_roll_scale,
+    "b_visc_scale" => b_visc_scale,
 });
 
 impl Default for WheelLosses {
@@ -56,10 +65,12 @@ impl WheelLosses {
             roller_visc: 0.0,
             roller_mu: 0.0,
             roller_speed_s: 0.02,
+            mu_roll_scale: [1.0; 4],
+            b_visc_scale: [1.0; 4],
         }
     }
 
-    /// No loss at all: the plant skips the term (same bits as without it).
+    /// No roller loss at all: the plant skips the term (same bits as without it).
     #[inline]
     pub fn is_none(&self) -> bool {
         self.roller_visc == 0.0 && self.roller_mu == 0.0
@@ -70,6 +81,12 @@ impl WheelLosses {
         non_negative("roller_visc", self.roller_visc)?;
         non_negative("roller_mu", self.roller_mu)?;
         positive("roller_speed_s", self.roller_speed_s)?;
+        for k in self.mu_roll_scale {
+            non_negative("mu_roll_scale", k)?;
+        }
+        for k in self.b_visc_scale {
+            non_negative("b_visc_scale", k)?;
+        }
         Ok(())
     }
 }
@@ -276,6 +293,7 @@ mod tests {
             roller_visc: 1.0,
             roller_mu: 0.05,
             roller_speed_s: 0.02,
+            ..WheelLosses::none()
         };
         let loads = Wheels::new(20.0, 30.0, 40.0, 35.0);
         for (phi, qd) in [

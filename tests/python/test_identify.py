@@ -15,7 +15,10 @@ pytest.importorskip("scipy")
 
 # Recovery tolerances (relative) on 3 synthetic manoeuvres of 6 s at 10 Hz with 2 mm / 2 mrad
 # odometry noise, the mass weighed: what docs/identify.md states.
-TOLERANCE = {"Ib": 0.10, "stall_torque": 0.06, "roller_visc": 0.15, "delay": 0.15, "mu_roll": 0.25, "roller_mu": 0.25}
+TOLERANCE = {"Ib": 0.10, "stall_torque": 0.06, "roller_visc": 0.15, "delay": 0.15, "roller_mu": 0.25}
+#: Each wheel's Coulomb coefficient (truth 0.012–0.025): within this of the truth.
+MU_ROLL_ABS = 0.008
+WHEELS = range(1, 5)
 
 
 @pytest.fixture(scope="module")
@@ -37,19 +40,27 @@ def test_recovers_every_identifiable_parameter(fit_weighed):
             assert fit.values[n] == pytest.approx(TRUTH[n], rel=tol), n
     # the COM within 1 cm
     assert abs(fit.values["cx"] - TRUTH["cx"]) < 0.01 and abs(fit.values["cy"] - TRUTH["cy"]) < 0.01
-    # back-EMF slope and viscous friction act alike (τs/ω0 + b per wheel): the fit says so,
-    # and their sum is what it determines
-    assert not fit.determined["b_visc"]
+    # per-wheel Coulomb friction: each wheel's determined and near its truth, and the wheels
+    # told apart (the truth's order, least to most, 1 < 3 < 2 < 4, comes back)
+    mu = {i: fit.values[f"mu_roll_{i}"] for i in WHEELS}
+    for i in WHEELS:
+        assert fit.determined[f"mu_roll_{i}"], i
+        assert abs(mu[i] - TRUTH[f"mu_roll_{i}"]) < MU_ROLL_ABS, (i, mu[i])
+    assert sorted(WHEELS, key=mu.__getitem__) == sorted(WHEELS, key=lambda i: TRUTH[f"mu_roll_{i}"])
+    # back-EMF slope and viscous friction act alike (τs/ω0 + b per wheel, the motors shorted
+    # in the coasts): the fit says so per wheel, and their sum is what it determines
+    for i in WHEELS:
+        assert not fit.determined[f"b_visc_{i}"] and not fit.determined[f"no_load_speed_{i}"]
+        want = TRUTH[f"stall_torque_{i}"] / TRUTH[f"no_load_speed_{i}"] + TRUTH[f"b_visc_{i}"]
+        got, sd = fit.damping[i]
+        assert got == pytest.approx(want, rel=0.08) and 0 < sd < 0.05 * want
+        assert f"damping of wheel {i}" in fit.report()
     assert any("b_visc" in u for u in fit.unidentified)
-    for i in range(1, 5):
-        want = TRUTH[f"stall_torque_{i}"] / TRUTH[f"no_load_speed_{i}"] + TRUTH["b_visc"]
-        got = fit.values[f"stall_torque_{i}"] / fit.values[f"no_load_speed_{i}"] + fit.values["b_visc"]
-        assert got == pytest.approx(want, rel=0.08)
     assert "NOT determined" in fit.report()
 
 
 def test_without_a_known_mass_only_ratios_are_determined(train):
-    fit = fmwr.identify(train, fixed={"b_visc": TRUTH["b_visc"]}, stride=1.0)
+    fit = fmwr.identify(train, fixed={f"b_visc_{i}": TRUTH[f"b_visc_{i}"] for i in WHEELS}, stride=1.0)
     assert not fit.determined["mb"] and not fit.determined["stall_torque_1"]
     scale = [u for u in fit.unidentified if "torque-to-mass" in u]
     assert scale, fit.unidentified

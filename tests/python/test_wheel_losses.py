@@ -19,10 +19,12 @@ SX = np.array([1.0, -1.0, -1.0, 1.0])
 SY = np.array([-1.0, -1.0, 1.0, 1.0])
 
 
-def independent_twist_model(stall, speed, V, b_visc, roller_visc):
+def independent_twist_model(stall, speed, V, b_visc, roller_visc, mu_roll=0.0, omega_s=0.5):
     """Body-frame dynamics of a robot with the COM at its centre: each wheel's motor line
     (held over a step from the wheel speed at its start, as a drive updates it), viscous
-    friction on the wheel speed and each roller's viscous loss on its spin."""
+    and Coulomb friction on the wheel speed (one value, or one per wheel) and each
+    roller's viscous loss on its spin."""
+    load = (P.mb / 4 + P.mw) * P.g  # every wheel's, the COM at the centre
     a, b, r = P.a, P.b, P.r
     m11 = P.mb + 4 * (P.mw + P.Iw / r**2)
     m33 = P.Ib + 4 * P.mw * (a**2 + b**2) + 4 * P.Iw / r**2 * (a + b) ** 2
@@ -39,7 +41,7 @@ def independent_twist_model(stall, speed, V, b_visc, roller_visc):
     def rhs(_t, s, tau_motor):
         phi, vx, vy, w = s[2:]
         theta_dot, vcy = wheel_speeds(s)
-        tau = tau_motor - b_visc * theta_dot
+        tau = tau_motor - b_visc * theta_dot - mu_roll * load * P.r * np.tanh(theta_dot / omega_s)
         fx, fy = BX * tau / r, BY * tau / r
         f_roll = roller_visc * np.sqrt(2) * vcy                 # on the roller surface speed
         Fx = fx.sum()
@@ -51,10 +53,20 @@ def independent_twist_model(stall, speed, V, b_visc, roller_visc):
     return motor, rhs
 
 
-def core_run(volts, stall, speed, V, b_visc, roller_visc, T=1.5, dt=1e-3, coast="shorted", command="voltage"):
+def _common_and_factors(v):
+    """A per-wheel value as the core holds it: a common value and a factor per wheel."""
+    v = np.broadcast_to(np.asarray(v, dtype=float), (4,))
+    common = float(v.mean())
+    return common, tuple(v / common) if common else (1.0,) * 4
+
+
+def core_run(volts, stall, speed, V, b_visc, roller_visc, T=1.5, dt=1e-3, coast="shorted", command="voltage",
+             mu_roll=0.0):
+    b, b_scale = _common_and_factors(b_visc)
+    mu, mu_scale = _common_and_factors(mu_roll)
     scn = Scenario(params=P, x0=(0.0,) * 6, com_x=Constant(0.0), com_y=Constant(0.0), slip=Constant(0.0),
-                   wheel_ground=WheelGround(slip=False, mu_roll=0.0, b_visc=b_visc),
-                   wheel_losses=WheelLosses(roller_visc=roller_visc),
+                   wheel_ground=WheelGround(slip=False, mu_roll=mu, b_visc=b),
+                   wheel_losses=WheelLosses(roller_visc=roller_visc, mu_roll_scale=mu_scale, b_visc_scale=b_scale),
                    drive=Drive(command=command, voltage=V, stall_torque=stall, no_load_speed=speed, coast=coast),
                    duration=T, dt=dt, max_error=1e3)
     n = round(T / dt)
@@ -62,15 +74,22 @@ def core_run(volts, stall, speed, V, b_visc, roller_visc, T=1.5, dt=1e-3, coast=
     return fmwr.Plant().rollout_disturbed(scn, tau).x
 
 
-@pytest.mark.parametrize("direction", [(1, 0, 0), (0, 1, 0), (0.5, 0.5, 0.3)])
-def test_core_matches_an_independent_model(direction):
+# per-wheel friction (decision 101): each wheel's viscous and Coulomb coefficients its own
+PER_WHEEL = {"b_visc": np.array([0.002, 0.005, 0.003, 0.0045]), "mu_roll": np.array([0.01, 0.03, 0.0, 0.02])}
+
+
+@pytest.mark.parametrize(("direction", "friction"), [
+    ((1, 0, 0), {"b_visc": 0.003}), ((0, 1, 0), {"b_visc": 0.003}), ((0.5, 0.5, 0.3), {"b_visc": 0.003}),
+    ((1, 0, 0), PER_WHEEL), ((0.5, 0.5, 0.3), PER_WHEEL),
+])
+def test_core_matches_an_independent_model(direction, friction):
     stall = np.array([2.0, 2.2, 1.8, 2.1])
     speed = np.array([25.0, 24.0, 26.0, 25.0])
     pattern = fmwr.identify.synthetic.wheel_pattern(direction, P)
     volts = 6.0 * pattern
     T, dt = 0.4, 1e-3
-    x = core_run(volts, stall, speed, 12.0, 0.003, 2.0, T=T, dt=dt)
-    motor, rhs = independent_twist_model(stall, speed, 12.0, 0.003, 2.0)
+    x = core_run(volts, stall, speed, 12.0, roller_visc=2.0, T=T, dt=dt, **friction)
+    motor, rhs = independent_twist_model(stall, speed, 12.0, roller_visc=2.0, **friction)
     s = np.zeros(6)  # x, y, φ, body-frame v_x, v_y, φ̇
     out = [s]
     for _ in range(round(T / dt)):
@@ -84,7 +103,13 @@ def test_core_matches_an_independent_model(direction):
     vy = np.sin(phi) * y[3] + np.cos(phi) * y[4]
     ref = np.stack([y[0], y[1], phi, vx, vy, y[5]], axis=1)
     assert np.abs(ref).max() > 0.05  # it moved
-    np.testing.assert_allclose(x, ref, rtol=0, atol=1e-9)
+    # the Coulomb term's tanh is steep near standstill: the core's fixed-step RK4 is a few
+    # 1e-9 off the adaptive reference there
+    np.testing.assert_allclose(x, ref, rtol=0, atol=3e-8 if "mu_roll" in friction else 1e-9)
+    if friction is PER_WHEEL:
+        # the wheels' differences matter: the mean friction on every wheel predicts another path
+        mean = {k: float(np.mean(v)) for k, v in friction.items()}
+        assert np.abs(core_run(volts, stall, speed, 12.0, roller_visc=2.0, T=T, dt=dt, **mean) - x).max() > 1e-4
 
 
 def test_sideways_slower_than_forward_with_roller_losses_only():
@@ -135,7 +160,9 @@ def test_defaults_are_off_and_round_trip():
     assert s.drive.command == "torque" and s.drive.coast == "floating"
     d = fmwr.facts.PRESETS["case2"]
     assert d["wheel_losses"] == s.wheel_losses.to_dict() and d["drive"] == s.drive.to_dict()
-    custom = Scenario.case1(wheel_losses=WheelLosses(roller_visc=1.5, roller_mu=0.01),
+    assert s.wheel_losses.mu_roll_scale == (1.0,) * 4 and s.wheel_losses.b_visc_scale == (1.0,) * 4
+    custom = Scenario.case1(wheel_losses=WheelLosses(roller_visc=1.5, roller_mu=0.01, mu_roll_scale=(1.2, 0.8, 1.0, 1.5),
+                                                     b_visc_scale=0.5),
                             drive=Drive(command="duty", voltage=12.0, coast="braking", brake_torque=0.2))
     text = fmwr.io.study_to_toml(custom, "rise_lqr")
     scn, _, _ = fmwr.io.study_from_toml(fmwr.io.loads(text))
@@ -145,6 +172,9 @@ def test_defaults_are_off_and_round_trip():
 @pytest.mark.parametrize(("cls", "kw", "words"), [
     (WheelLosses, {"roller_visc": -1.0}, "roller_visc"),
     (WheelLosses, {"roller_speed_s": 0.0}, "roller_speed_s"),
+    (WheelLosses, {"b_visc_scale": (1.0, 1.0, -0.2, 1.0)}, "b_visc_scale"),
+    (WheelLosses, {"mu_roll_scale": (1.0, 2.0)}, "wheel_losses.mu_roll_scale"),
+    (WheelLosses, {"mu_roll_scale": "2"}, "wheel_losses.mu_roll_scale"),
     (Drive, {"command": "current"}, "drive.command"),
     (Drive, {"coast": "open"}, "drive.coast"),
     (Drive, {"stall_torque": (1.0, 2.0)}, "drive.stall_torque"),

@@ -81,6 +81,9 @@ class Identification:
     windows: int
     command: str = "voltage"
     correlations: Dict[Tuple[str, str], float] = field(default_factory=dict)
+    damping: Dict[int, Tuple[float, float]] = field(default_factory=dict)
+    """Per wheel (1–4) whose back-EMF slope and viscous friction the logs do not tell apart:
+    their sum ``stall_torque_i/no_load_speed_i + b_visc_i`` (N·m·s/rad) and its std."""
 
     def scenario(self, **changes: Any) -> Scenario:
         """The identified plant as a scenario for the controllers: the fitted mass, yaw
@@ -111,6 +114,9 @@ class Identification:
                 s = self.std[n]
                 status = "determined" if self.determined[n] else "NOT determined by these logs"
                 lines.append(f"{n:<17} {self.values[n]:>11.5g} {s:>10.3g}  {status}")
+        for i, (d, sd) in self.damping.items():
+            lines.append(f"damping of wheel {i}: stall_torque_{i}/no_load_speed_{i} + b_visc_{i} = {d:.5g} ± {sd:.2g} "
+                         "N·m·s/rad (determined; its parts are not)")
         if self.unidentified:
             lines.append("not identifiable from these logs (combinations the Jacobian does not see):")
             lines += [f"  {u}" for u in self.unidentified]
@@ -123,13 +129,14 @@ def _combination(v: np.ndarray, names: Sequence[str]) -> str:
     big = [i for i in np.argsort(-np.abs(v)) if abs(v[i]) > 0.05][:8]
     text = " ".join(f"{v[i]:+.2f}·{names[i]}" for i in big)
     involved = {names[i] for i in big}
-    scale_like = {"mb", "Ib", "b_visc", "roller_visc"} | {f"stall_torque_{i}" for i in range(1, 5)}
-    damping = {"b_visc"} | {f"no_load_speed_{i}" for i in range(1, 5)}
+    viscous = {f"b_visc_{i}" for i in range(1, 5)}
+    scale_like = {"mb", "Ib", "roller_visc"} | viscous | {f"stall_torque_{i}" for i in range(1, 5)}
     if "mb" in involved and len(involved & scale_like) >= 3:
         text += "  (mass, inertia and torques scale together: only torque-to-mass ratios are determined; fix mb)"
-    elif involved & damping and "b_visc" in involved:
-        text += ("  (the motors' back-EMF slope stall_torque/no_load_speed and the viscous friction b_visc act alike: "
-                 "only their sum per wheel is determined; fix b_visc, or log coasts with the motors floating)")
+    elif involved & viscous:
+        text += ("  (each motor's back-EMF slope stall_torque_i/no_load_speed_i and its wheel's viscous friction b_visc_i "
+                 "act alike: only their sum per wheel is determined (the 'damping' lines); fix the b_visc_i, or log "
+                 "coasts with the motors floating)")
     return text
 
 
@@ -273,11 +280,21 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
     cov = (Vt[finite].T * (1.0 / S[finite] ** 2)) @ Vt[finite] * s2
     var = np.diag(cov).copy()
     if (~finite).any():
-        var[np.any(np.abs(Vt[~finite]) > 0.05, axis=0)] = np.inf
+        # a parameter's share in the undetermined subspace (its projection, whatever basis the SVD picked)
+        var[np.linalg.norm(Vt[~finite], axis=0) > 0.05] = np.inf
     std_theta = np.sqrt(var)
     values = {n: float(x) for n, x in zip(PARAMETERS, full(theta))}
     std = {n: float(std_theta[i] * scale[i]) for i, n in enumerate(free)}
     determined = {n: bool(std[n] < DETERMINED_BELOW * max(abs(values[n]), TYPICAL[n])) for n in free}
+    traded: set = set()
+    for i in range(1, 5):
+        # a wheel's viscous friction and its motor's no-load speed trade against each other
+        # (the damping lines): when one is not determined, neither is the other
+        pair = (f"b_visc_{i}", f"no_load_speed_{i}")
+        if all(n in free for n in pair) and not all(determined[n] for n in pair):
+            for n in pair:
+                std[n], determined[n] = float("inf"), False
+            traded.update(pair)
     unident = [_combination(Vt[k], free) for k in range(P) if S[k] <= tol]
     # A parameter that is not determined but not in a rank-deficient direction: say what it trades with.
     d = np.sqrt(np.maximum(np.diag(cov), 1e-300))
@@ -288,13 +305,32 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
             if abs(corr[i, j]) > 0.95:
                 correlations[(n, free[j])] = float(corr[i, j])
     for n in free:
-        if not determined[n] and not any(n in u for u in unident):
+        if not determined[n] and not any(n in u for u in unident) and n not in traded:
             partners = [b if a == n else a for (a, b), c in correlations.items() if n in (a, b)]
             unident.append(f"{n}: std {std[n]:.3g} ({DESCRIPTIONS[n]})" + (f"; trades off against {', '.join(partners)}" if partners else ""))
     return Identification(values=values, std=std, free=free, fixed={k: float(x) for k, x in fixed.items()},
                           determined=determined, unidentified=unident, singular_values=S, knowns=kn,
                           cost=float(res.cost), rms=float(np.sqrt(np.mean(r**2))), nfev=int(res.nfev),
-                          windows=n_w, command=ro.command, correlations=correlations)
+                          windows=n_w, command=ro.command, correlations=correlations,
+                          damping=_wheel_damping(values, free, scale, cov, determined))
+
+
+def _wheel_damping(values: Mapping[str, float], free: Sequence[str], scale: np.ndarray, cov: np.ndarray,
+                   determined: Mapping[str, bool]) -> Dict[int, Tuple[float, float]]:
+    """Per wheel whose no-load speed or viscous friction is not determined, the sum
+    ``τs/ω0 + b`` the logs do determine, with its std (the covariance over the determined
+    directions, along the sum's gradient in the normalised parameters)."""
+    out: Dict[int, Tuple[float, float]] = {}
+    for i in range(1, 5):
+        ts, w0, b = (f"stall_torque_{i}", f"no_load_speed_{i}", f"b_visc_{i}")
+        if all(determined.get(n, True) for n in (w0, b)):
+            continue
+        grad = np.zeros(len(free))
+        for n, d in ((ts, 1.0 / values[w0]), (w0, -values[ts] / values[w0] ** 2), (b, 1.0)):
+            if n in free:
+                grad[free.index(n)] = d * scale[free.index(n)]
+        out[i] = (values[ts] / values[w0] + values[b], float(np.sqrt(max(grad @ cov @ grad, 0.0))))
+    return out
 
 
 __all__ = ["DETERMINED_BELOW", "RANK_TOLERANCE", "Identification", "identify"]

@@ -21,7 +21,9 @@ PARAMETERS: Tuple[str, ...] = (
     "mb", "Ib", "cx", "cy",
     "stall_torque_1", "stall_torque_2", "stall_torque_3", "stall_torque_4",
     "no_load_speed_1", "no_load_speed_2", "no_load_speed_3", "no_load_speed_4",
-    "b_visc", "mu_roll", "roller_visc", "roller_mu", "delay",
+    "b_visc_1", "b_visc_2", "b_visc_3", "b_visc_4",
+    "mu_roll_1", "mu_roll_2", "mu_roll_3", "mu_roll_4",
+    "roller_visc", "roller_mu", "delay",
 )
 #: What each parameter is, with its unit (for reports).
 DESCRIPTIONS: Dict[str, str] = {
@@ -29,7 +31,8 @@ DESCRIPTIONS: Dict[str, str] = {
     "cx": "COM x in the body frame, m", "cy": "COM y in the body frame, m",
     **{f"stall_torque_{i}": f"stall torque of motor {i} at the wheel (rated voltage), N·m" for i in range(1, 5)},
     **{f"no_load_speed_{i}": f"no-load wheel speed of motor {i} (rated voltage), rad/s" for i in range(1, 5)},
-    "b_visc": "viscous wheel friction, N·m·s/rad", "mu_roll": "Coulomb (rolling) wheel friction coefficient",
+    **{f"b_visc_{i}": f"viscous friction of wheel {i} at the mean load, N·m·s/rad" for i in range(1, 5)},
+    **{f"mu_roll_{i}": f"Coulomb (rolling) friction coefficient of wheel {i}" for i in range(1, 5)},
     "roller_visc": "viscous roller loss, N·s/m", "roller_mu": "Coulomb roller loss coefficient",
     "delay": "command delay, s",
 }
@@ -39,14 +42,16 @@ TYPICAL: Dict[str, float] = {
     "mb": 10.0, "Ib": 0.5, "cx": 0.05, "cy": 0.05,
     **{f"stall_torque_{i}": 2.0 for i in range(1, 5)},
     **{f"no_load_speed_{i}": 25.0 for i in range(1, 5)},
-    "b_visc": 0.005, "mu_roll": 0.02, "roller_visc": 1.0, "roller_mu": 0.02, "delay": 0.05,
+    **{f"b_visc_{i}": 0.005 for i in range(1, 5)}, **{f"mu_roll_{i}": 0.02 for i in range(1, 5)},
+    "roller_visc": 1.0, "roller_mu": 0.02, "delay": 0.05,
 }
 #: Where the fit starts unless told otherwise.
 INITIAL: Dict[str, float] = {
     "mb": 10.0, "Ib": 0.4, "cx": 0.0, "cy": 0.0,
     **{f"stall_torque_{i}": 1.5 for i in range(1, 5)},
     **{f"no_load_speed_{i}": 20.0 for i in range(1, 5)},
-    "b_visc": 0.002, "mu_roll": 0.01, "roller_visc": 0.5, "roller_mu": 0.01, "delay": 0.02,
+    **{f"b_visc_{i}": 0.002 for i in range(1, 5)}, **{f"mu_roll_{i}": 0.01 for i in range(1, 5)},
+    "roller_visc": 0.5, "roller_mu": 0.01, "delay": 0.02,
 }
 
 
@@ -55,13 +60,24 @@ def bounds(params: RobotParams) -> Dict[str, Tuple[float, float]]:
     b: Dict[str, Tuple[float, float]] = {
         "mb": (0.2, 500.0), "Ib": (1e-3, 100.0),
         "cx": (-0.9 * params.a, 0.9 * params.a), "cy": (-0.9 * params.b, 0.9 * params.b),
-        "b_visc": (0.0, 1.0), "mu_roll": (0.0, 0.5), "roller_visc": (0.0, 100.0), "roller_mu": (0.0, 0.5),
+        "roller_visc": (0.0, 100.0), "roller_mu": (0.0, 0.5),
         "delay": (0.0, 0.3),
     }
     for i in range(1, 5):
         b[f"stall_torque_{i}"] = (0.01, 1e3)
         b[f"no_load_speed_{i}"] = (0.5, 1e3)
+        b[f"b_visc_{i}"] = (0.0, 1.0)
+        b[f"mu_roll_{i}"] = (0.0, 0.5)
     return b
+
+
+def per_wheel(values: Mapping[str, float], name: str) -> Tuple[float, Tuple[float, ...]]:
+    """Wheel friction ``name`` (``"b_visc"`` or ``"mu_roll"``) as the plant holds it: the
+    wheels' mean (the wheel–ground value) and each wheel's factor on it (``WheelLosses``'s
+    ``<name>_scale``; decision 101)."""
+    v = [float(values[f"{name}_{i}"]) for i in range(1, 5)]
+    common = sum(v) / 4.0
+    return common, tuple(x / common for x in v) if common > 0.0 else (1.0,) * 4
 
 
 @dataclass(frozen=True)
@@ -92,15 +108,16 @@ def scenario_of(values: Mapping[str, float], knowns: Knowns, *, command: str = "
     COM, no noise), with runaway bounds out of the way (a log goes where it goes)."""
     p = knowns.params
     params = RobotParams(**{**p.to_dict(), "mb": float(values["mb"]), "Ib": float(values["Ib"])})
+    mu, mu_scale = per_wheel(values, "mu_roll")
+    b, b_scale = per_wheel(values, "b_visc")
     return Scenario(
         params=params,
         x0=tuple(float(v) for v in x0),
         com_x=Constant(float(values["cx"])), com_y=Constant(float(values["cy"])),
         payload=Constant(0.0), slip=Constant(0.0),
-        wheel_ground=WheelGround(slip=False, mu_roll=float(values["mu_roll"]), omega_s=knowns.omega_s,
-                                 b_visc=float(values["b_visc"])),
+        wheel_ground=WheelGround(slip=False, mu_roll=mu, omega_s=knowns.omega_s, b_visc=b),
         wheel_losses=WheelLosses(roller_visc=float(values["roller_visc"]), roller_mu=float(values["roller_mu"]),
-                                 roller_speed_s=knowns.roller_speed_s),
+                                 roller_speed_s=knowns.roller_speed_s, mu_roll_scale=mu_scale, b_visc_scale=b_scale),
         drive=Drive(command=command, voltage=knowns.voltage,
                     stall_torque=tuple(float(values[f"stall_torque_{i}"]) for i in range(1, 5)),
                     no_load_speed=tuple(float(values[f"no_load_speed_{i}"]) for i in range(1, 5)),
@@ -206,8 +223,11 @@ class Rollouts:
             d["mass"] = {"kind": "constant", "value": v["mb"]}
             d["com_x"] = {"kind": "constant", "value": v["cx"]}
             d["com_y"] = {"kind": "constant", "value": v["cy"]}
-            d["wheel_ground"] = {**d["wheel_ground"], "b_visc": v["b_visc"], "mu_roll": v["mu_roll"]}
-            d["wheel_losses"] = {**d["wheel_losses"], "roller_visc": v["roller_visc"], "roller_mu": v["roller_mu"]}
+            mu, mu_scale = per_wheel(v, "mu_roll")
+            b, b_scale = per_wheel(v, "b_visc")
+            d["wheel_ground"] = {**d["wheel_ground"], "b_visc": b, "mu_roll": mu}
+            d["wheel_losses"] = {**d["wheel_losses"], "roller_visc": v["roller_visc"], "roller_mu": v["roller_mu"],
+                                 "mu_roll_scale": list(mu_scale), "b_visc_scale": list(b_scale)}
             d["drive"] = {**d["drive"], "stall_torque": [v[f"stall_torque_{i}"] for i in range(1, 5)],
                           "no_load_speed": [v[f"no_load_speed_{i}"] for i in range(1, 5)]}
             d["x0"] = self.x0[w].tolist()
@@ -262,4 +282,4 @@ def vector(values: Mapping[str, float]) -> np.ndarray:
 
 
 __all__ = ["DESCRIPTIONS", "INITIAL", "PARAMETERS", "TYPICAL", "Knowns", "Rollouts", "Window", "bounds",
-           "command_volts", "scenario_of", "vector", "windows_of"]
+           "command_volts", "per_wheel", "scenario_of", "vector", "windows_of"]

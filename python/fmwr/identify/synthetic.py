@@ -24,12 +24,15 @@ MANOEUVRES: Dict[str, Tuple[float, float, float]] = {
 }
 
 #: The robot :func:`synthetic_logs` drives unless told otherwise (a 12 V, 12 kg robot
-#: whose motors differ by a few percent, a COM off centre, rollers that lose).
+#: whose motors differ by a few percent and whose wheels' friction differs by up to 2×,
+#: a COM off centre, rollers that lose).
 TRUTH: Dict[str, float] = {
     "mb": 12.0, "Ib": 0.5, "cx": 0.03, "cy": -0.02,
     "stall_torque_1": 2.0, "stall_torque_2": 2.1, "stall_torque_3": 1.9, "stall_torque_4": 2.05,
     "no_load_speed_1": 25.0, "no_load_speed_2": 24.0, "no_load_speed_3": 26.0, "no_load_speed_4": 25.5,
-    "b_visc": 0.004, "mu_roll": 0.015, "roller_visc": 1.5, "roller_mu": 0.01, "delay": 0.04,
+    "b_visc_1": 0.003, "b_visc_2": 0.005, "b_visc_3": 0.004, "b_visc_4": 0.0045,
+    "mu_roll_1": 0.012, "mu_roll_2": 0.02, "mu_roll_3": 0.015, "mu_roll_4": 0.025,
+    "roller_visc": 1.5, "roller_mu": 0.01, "delay": 0.04,
 }
 
 # Duty levels over time of one manoeuvre: drive, coast, drive back at another level, coast.
