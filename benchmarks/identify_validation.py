@@ -1,17 +1,23 @@
 """Validation of fmwr.identify on synthetic logs (docs/identify.md): fit on straight,
 sideways and spin; predict diagonal and combined 0.5 s and 1 s ahead from logged states
 and open loop over each whole log, beside the kinematic and first-order-lag baselines.
+Twice: on logs made by fmwr's own plant, and on logs of a robot fmwr does not model
+(benchmarks/foreign_robot.py: slip, load transfer, a current limit, a deadband, rotor
+inertia, odometry scale errors).
 
     python benchmarks/identify_validation.py --out docs/figures
 
-Prints the recovery table and the validation table (Markdown) and writes
-``identify_validation.png`` (logged against predicted paths and speeds).
+Prints the recovery table and the validation tables (Markdown) and writes
+``identify_validation.png`` and ``identify_foreign.png`` (logged against predicted paths
+and speeds).
 """
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
+from typing import Sequence
 
 import matplotlib
 
@@ -20,16 +26,30 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from fmwr import conventions
-from fmwr.identify import TRUTH, PhysicsPredictor, compare_models, identify, synthetic_logs, validation_table
+from fmwr.identify import (
+    TRUTH,
+    DriveLog,
+    Identification,
+    PhysicsPredictor,
+    compare_models,
+    identify,
+    synthetic_logs,
+    validation_table,
+)
 from fmwr.identify.baselines import KinematicBaseline, LagBaseline
 from fmwr.identify.model import windows_of
 from fmwr.identify.validate import horizon_windows
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from foreign_robot import FOREIGN, foreign_logs
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=None, help="directory of the figure")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--attribute", action="store_true",
+                    help="also refit the foreign robot with one effect at a time taken away (1 s ahead)")
     args = ap.parse_args()
     train = synthetic_logs(("straight", "sideways", "spin"), seed=args.seed)
     test = synthetic_logs(("diagonal", "combined"), seed=args.seed + 1)
@@ -47,36 +67,63 @@ def main() -> None:
     rows = compare_models(fit, train, test, others={"physics without roller losses": plain})
     print()
     print(validation_table(rows))
+    # Beyond fmwr's model class: the same fit and baselines on a robot fmwr does not model
+    t = time.perf_counter()
+    f_train = foreign_logs(("straight", "sideways", "spin"), seed=args.seed)
+    f_test = foreign_logs(("diagonal", "combined"), seed=args.seed + 1)
+    print(f"\nforeign robot's logs: {time.perf_counter() - t:.1f} s wall")
+    f_fit = identify(f_train, fixed={"mb": FOREIGN["mb"]})
+    print(f_fit.report())
+    f_rows = compare_models(f_fit, f_train, f_test)
+    print()
+    print(validation_table(f_rows))
+    if args.attribute:
+        # which of the foreign robot's effects costs the fit its margin: take each away in turn
+        for label, change in (("exact odometry", {"odom_scale": 1.0, "gyro_scale": 1.0}),
+                              ("a grip that does not slip", {"traction_mu": 20.0, "slip_speed": 2e-4}),
+                              ("no current limit, no deadband", {"torque_limit": 1e9, "deadband": 0.0})):
+            tr = foreign_logs(("straight", "sideways", "spin"), seed=args.seed, truth=change)
+            te = foreign_logs(("diagonal", "combined"), seed=args.seed + 1, truth=change)
+            rows = compare_models(identify(tr, fixed={"mb": FOREIGN["mb"]}), tr, te, horizons=(1.0,))
+            print(f"\nforeign robot with {label}:")
+            print(validation_table([r for r in rows if r["model"] != "kinematic"]))
     if args.out:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
-        models = {"physics (fmwr)": PhysicsPredictor(fit),
-                  "first-order lag": LagBaseline(train, fit.knowns, windows_of(train, 1.0, 0.5)),
-                  "kinematic": KinematicBaseline(train, fit.knowns)}
-        fig, axes = plt.subplots(2, len(test), figsize=(5.5 * len(test), 8.5))
-        for j, log in enumerate(test):
-            w = horizon_windows([log], None)
-            tw = conventions.body_twist(np.concatenate([log.pose, log.velocity_or_differentiated()], axis=1))
-            ax, av = axes[0, j], axes[1, j]
-            ax.plot(log.pose[:, 0], log.pose[:, 1], "k.", ms=4, label="logged")
-            av.plot(log.t, np.hypot(tw[:, 0], tw[:, 1]), "k.", ms=4, label="logged speed")
-            for (name, m), style in zip(models.items(), ("C0-", "C1--", "C2:")):
-                p = np.vstack([log.pose[:1], m.predict([log], w)[0]])
-                ax.plot(p[:, 0], p[:, 1], style, label=f"{name}, open loop")
-                v = np.gradient(p[:, :2], log.t, axis=0)
-                av.plot(log.t, np.hypot(v[:, 0], v[:, 1]), style, label=name)
-            ax.set_title(f"held-out '{log.name}': path (open loop from t = 0)")
-            ax.set_xlabel("x (m)")
-            ax.set_ylabel("y (m)")
-            ax.axis("equal")
-            ax.legend(fontsize=8)
-            av.set_title(f"'{log.name}': speed ‖(ẋ, ẏ)‖")
-            av.set_xlabel("t (s)")
-            av.set_ylabel("m/s")
-            av.legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(out / "identify_validation.png", dpi=90)
-        print(f"\nwrote {out / 'identify_validation.png'}")
+        figure(fit, train, test, out / "identify_validation.png")
+        figure(f_fit, f_train, f_test, out / "identify_foreign.png")
+
+
+def figure(fit: Identification, train: Sequence[DriveLog], test: Sequence[DriveLog], path: Path) -> None:
+    """Logged against predicted (open loop) paths and speeds of the held-out logs."""
+    models = {"physics (fmwr)": PhysicsPredictor(fit),
+              "first-order lag": LagBaseline(train, fit.knowns, windows_of(train, 1.0, 0.5)),
+              "kinematic": KinematicBaseline(train, fit.knowns)}
+    fig, axes = plt.subplots(2, len(test), figsize=(5.5 * len(test), 8.5))
+    for j, log in enumerate(test):
+        w = horizon_windows([log], None)
+        tw = conventions.body_twist(np.concatenate([log.pose, log.velocity_or_differentiated()], axis=1))
+        ax, av = axes[0, j], axes[1, j]
+        ax.plot(log.pose[:, 0], log.pose[:, 1], "k.", ms=4, label="logged")
+        av.plot(log.t, np.hypot(tw[:, 0], tw[:, 1]), "k.", ms=4, label="logged speed")
+        for (name, m), style in zip(models.items(), ("C0-", "C1--", "C2:")):
+            p = np.vstack([log.pose[:1], m.predict([log], w)[0]])
+            ax.plot(p[:, 0], p[:, 1], style, label=f"{name}, open loop")
+            v = np.gradient(p[:, :2], log.t, axis=0)
+            av.plot(log.t, np.hypot(v[:, 0], v[:, 1]), style, label=name)
+        ax.set_title(f"held-out '{log.name}': path (open loop from t = 0)")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.axis("equal")
+        ax.legend(fontsize=8)
+        av.set_title(f"'{log.name}': speed ‖(ẋ, ẏ)‖")
+        av.set_xlabel("t (s)")
+        av.set_ylabel("m/s")
+        av.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    print(f"wrote {path}")
 
 
 if __name__ == "__main__":
