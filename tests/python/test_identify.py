@@ -257,3 +257,47 @@ def test_batch_rollout_is_the_steps():
     assert np.array_equal(x[11:, 1], np.repeat(x[10:11, 1], 30, axis=0))
     with pytest.raises(ValueError, match="shape"):
         d.rollout(tau[:, :2])
+
+
+# ---------------------------------------------------------------------------
+# floating coasts (decision 102)
+
+
+def test_a_floating_motor_switches_within_the_step():
+    """A command that drops to zero (the motor floating) 2.5 ms into a 5 ms rollout step:
+    the step's torque is the switching motor's average, as a 0.1 ms rollout finds it (the
+    drive alone, seeing the step's non-zero average voltage, brakes by back-EMF over the
+    whole step: 9e-3 m/s off after the coast)."""
+    from fmwr.identify.model import INITIAL, Rollouts, Window, vector
+
+    pattern = fmwr.identify.synthetic.wheel_pattern((1, 0, 0), fmwr.RobotParams())
+    t = np.arange(0.0, 2.0001, 0.1)
+    t[11:] += 0.0025
+    cmd = np.where((t < 1.1)[:, None], 6.0 * pattern, 0.0)
+    pose = np.zeros((len(t), 3))
+    pose[:, 0] = np.linspace(0.0, 1.0, len(t))
+    log = fmwr.identify.DriveLog(t=t, pose=pose, command=cmd, command_kind="voltage", velocity=np.zeros((len(t), 3)))
+    vals = vector(dict(INITIAL, delay=0.0))
+    end = {}
+    for dt in (0.005, 1e-4):
+        ro = Rollouts([log], [Window(0, 0, len(t) - 1)], fmwr.identify.Knowns(coast="floating", dt=dt))
+        states, failed = ro.run(vals)
+        assert not failed.any()
+        end[dt] = ro.predict(states)[0][-1]
+    assert end[1e-4][3] > 0.2  # still coasting
+    assert abs(end[0.005][3] - end[1e-4][3]) < 1e-4
+
+
+def test_floating_coasts_do_not_bias_the_yaw_inertia():
+    kn = fmwr.identify.Knowns(coast="floating")
+    logs = synthetic_logs(("straight", "sideways", "spin"), seed=0, knowns=kn)
+    fit = fmwr.identify(logs, knowns=kn, fixed={"mb": TRUTH["mb"]}, stride=1.0)
+    # with the switching placed to a step it came out 51 % high and the delay 21 % low
+    assert fit.values["Ib"] == pytest.approx(TRUTH["Ib"], rel=TOLERANCE["Ib"])
+    assert abs(fit.values["Ib"] - TRUTH["Ib"]) < 2 * fit.std["Ib"]
+    assert fit.values["delay"] == pytest.approx(TRUTH["delay"], rel=TOLERANCE["delay"])
+    for i in WHEELS:
+        assert fit.values[f"stall_torque_{i}"] == pytest.approx(TRUTH[f"stall_torque_{i}"], rel=TOLERANCE["stall_torque"])
+        # no back-EMF in the coasts: the no-load speeds are told apart from the viscous friction
+        assert fit.determined[f"no_load_speed_{i}"]
+        assert fit.values[f"no_load_speed_{i}"] == pytest.approx(TRUTH[f"no_load_speed_{i}"], rel=0.06)

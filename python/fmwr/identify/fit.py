@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Set, Tuple
 
 import numpy as np
 
@@ -116,7 +116,7 @@ class Identification:
                 lines.append(f"{n:<17} {self.values[n]:>11.5g} {s:>10.3g}  {status}")
         for i, (d, sd) in self.damping.items():
             lines.append(f"damping of wheel {i}: stall_torque_{i}/no_load_speed_{i} + b_visc_{i} = {d:.5g} ± {sd:.2g} "
-                         "N·m·s/rad (determined; its parts are not)")
+                         "N·m·s/rad (determined)")
         if self.unidentified:
             lines.append("not identifiable from these logs (combinations the Jacobian does not see):")
             lines += [f"  {u}" for u in self.unidentified]
@@ -286,14 +286,15 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
     values = {n: float(x) for n, x in zip(PARAMETERS, full(theta))}
     std = {n: float(std_theta[i] * scale[i]) for i, n in enumerate(free)}
     determined = {n: bool(std[n] < DETERMINED_BELOW * max(abs(values[n]), TYPICAL[n])) for n in free}
-    traded: set = set()
+    traded: Set[str] = set()
     for i in range(1, 5):
         # a wheel's viscous friction and its motor's no-load speed trade against each other
-        # (the damping lines): when one is not determined, neither is the other
+        # (the damping lines): when one lies in an undetermined direction, so does the other
+        # (its own share of that direction may be under the threshold in normalised units)
         pair = (f"b_visc_{i}", f"no_load_speed_{i}")
-        if all(n in free for n in pair) and not all(determined[n] for n in pair):
+        if all(n in free for n in pair) and any(np.isinf(std[n]) for n in pair):
             for n in pair:
-                std[n], determined[n] = float("inf"), False
+                determined[n] = False
             traded.update(pair)
     unident = [_combination(Vt[k], free) for k in range(P) if S[k] <= tol]
     # A parameter that is not determined but not in a rank-deficient direction: say what it trades with.

@@ -185,6 +185,23 @@ def held_average(t0: float, steps: int, dt: float, delay: float, t: np.ndarray, 
     return np.diff(held_integral(edges, t, cmd), axis=0) / dt
 
 
+def floating_switch_volts(volts: np.ndarray, on: np.ndarray, theta_dot: np.ndarray, no_load_speed: np.ndarray,
+                          rated: float) -> np.ndarray:
+    """The voltage that gives a floating motor's exact step-average torque in a step where it
+    switches (decision 102).
+
+    A step in which a wheel's command is non-zero for the fraction ``on`` (0 < on < 1) of
+    the time: the motor pulls ``τs (V/V_rated − θ̇/ω0)`` while driven and nothing while
+    floating, on average ``τs (V̄/V_rated − on θ̇/ω0)`` (``V̄``: the step's average voltage,
+    the floating part counted as 0). The drive, seeing the non-zero ``V̄``, would apply the
+    back-EMF term over the whole step; the voltage ``V̄ + (1 − on) V_rated θ̇/ω0`` makes its
+    torque (from the wheel speed at the step's start, as the drive reads it) that average.
+    Steps wholly driven or wholly floating are returned as they are."""
+    switching = (on > 0.0) & (on < 1.0)
+    out: np.ndarray = np.where(switching, volts + (1.0 - on) * rated * theta_dot / no_load_speed, volts)
+    return out
+
+
 class Rollouts:
     """Open-loop rollouts of windows under many parameter sets, in one batch.
 
@@ -253,13 +270,44 @@ class Rollouts:
             wd = self.windows[int(w)]
             tau[:, j] = held_average(self.t0[w], self.steps, dt, delay[j], self.logs[wd.log].t, self.cmd[wd.log])
         plant = _fmwr.BatchPlant(self._dicts(vals, win), [0] * len(win), None)
-        # every step of every rollout in one call into the core
-        states, failures = plant.rollout(np.ascontiguousarray(tau))
+        on = self._on_fraction(win, delay) if self.command == "voltage" and self.knowns.coast == "floating" else None
+        if on is None or not ((on > 0.0) & (on < 1.0)).any():
+            # every step of every rollout in one call into the core
+            states, failures = plant.rollout(np.ascontiguousarray(tau))
+            fail_steps = [(f[0], f[4]) for f in failures]
+        else:
+            states, fail_steps = self._stepped(plant, tau, on, vals[:, [PARAMETERS.index(f"no_load_speed_{i}")
+                                                                         for i in range(1, 5)]])
         failed = np.zeros(len(win), dtype=bool)
-        for f in failures:
-            failed[f[0]] = True
-            states[f[4] + 1:, f[0]] = np.nan
+        for j, k in fail_steps:
+            failed[j] = True
+            states[k + 1:, j] = np.nan
         return states, failed
+
+    def _on_fraction(self, win: np.ndarray, delay: np.ndarray) -> np.ndarray:
+        """Per step, rollout and wheel: the fraction of the step the (delayed) command is non-zero."""
+        on = np.empty((self.steps, len(win), 4))
+        for j, w in enumerate(win):
+            wd = self.windows[int(w)]
+            live = (self.cmd[wd.log] != 0.0).astype(np.float64)
+            on[:, j] = held_average(self.t0[w], self.steps, self.knowns.dt, delay[j], self.logs[wd.log].t, live)
+        return on
+
+    def _stepped(self, plant: Any, volts: np.ndarray, on: np.ndarray,
+                 no_load_speed: np.ndarray) -> Tuple[np.ndarray, List[Tuple[int, int]]]:
+        """The rollout a step at a time, each switching step's voltage set from the wheel
+        speeds at its start (:func:`floating_switch_volts`)."""
+        from ..conventions import wheel_speeds
+
+        states = np.empty((self.steps + 1, volts.shape[1], 6))
+        states[0] = plant.states()
+        fail_steps: List[Tuple[int, int]] = []
+        for k in range(self.steps):
+            th = wheel_speeds(states[k], self.knowns.params)
+            v = floating_switch_volts(volts[k], on[k], th, no_load_speed, self.knowns.voltage)
+            states[k + 1], failures = plant.step(np.ascontiguousarray(v), None)
+            fail_steps += [(f[0], k) for f in failures]
+        return states, fail_steps
 
     def predict(self, states: np.ndarray, win: Optional[np.ndarray] = None) -> List[np.ndarray]:
         """Each rollout's states at its window's log samples after the start: a list of
@@ -282,4 +330,4 @@ def vector(values: Mapping[str, float]) -> np.ndarray:
 
 
 __all__ = ["DESCRIPTIONS", "INITIAL", "PARAMETERS", "TYPICAL", "Knowns", "Rollouts", "Window", "bounds",
-           "command_volts", "per_wheel", "scenario_of", "vector", "windows_of"]
+           "command_volts", "floating_switch_volts", "per_wheel", "scenario_of", "vector", "windows_of"]

@@ -12,7 +12,7 @@ import numpy as np
 from .. import _fmwr, conventions
 from ..params import RobotParams
 from .logs import DriveLog
-from .model import Knowns, held_average, scenario_of
+from .model import Knowns, floating_switch_volts, held_average, scenario_of
 
 #: The manoeuvres :func:`synthetic_logs` knows: body-frame direction ``(v_x, v_y, L φ̇)``.
 MANOEUVRES: Dict[str, Tuple[float, float, float]] = {
@@ -107,8 +107,16 @@ def synthetic_logs(manoeuvres: Sequence[str] = tuple(MANOEUVRES), *, truth: Opti
     # what the motors see: the held command delay late, as volts (the fit reads it the same way)
     tau_all = np.stack([held_average(0.0, steps, dt, truth["delay"], t, d * vb[:, None])
                         for t, d, vb in zip(times, sent, vbat)], axis=1)
+    # a floating motor's switching steps get their exact average torque (decision 102)
+    floating = kn.coast == "floating"
+    on_all = np.stack([held_average(0.0, steps, dt, truth["delay"], t, (d != 0.0).astype(np.float64))
+                       for t, d in zip(times, sent)], axis=1) if floating else None
+    w0 = np.array([truth[f"no_load_speed_{i}"] for i in range(1, 5)])
     for k in range(steps):
-        x, failures = plant.step(np.ascontiguousarray(tau_all[k]), None)
+        v = tau_all[k]
+        if on_all is not None:
+            v = floating_switch_volts(v, on_all[k], conventions.wheel_speeds(states[k], kn.params), w0, kn.voltage)
+        x, failures = plant.step(np.ascontiguousarray(v), None)
         if failures:
             raise ValueError(f"the synthetic robot diverged: {failures[0][2]}")
         states[k + 1] = x
