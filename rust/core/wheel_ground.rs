@@ -117,7 +117,8 @@ pub fn friction_torques(
     Wheels::from_fn(|i, _| {
         let mu = wg.mu_roll * per_wheel.mu_roll_scale[i];
         let b = wg.b_visc * per_wheel.b_visc_scale[i];
-        -(mu * loads[i] * p.r * tanh(theta_dot[i] / wg.omega_s) + b * loads[i] / mean * theta_dot[i])
+        -(mu * loads[i] * p.r * tanh(theta_dot[i] / wg.omega_s)
+            + b * loads[i] / mean * theta_dot[i])
     })
 }
 
