@@ -82,8 +82,8 @@ class Identification:
     command: str = "voltage"
     correlations: Dict[Tuple[str, str], float] = field(default_factory=dict)
     damping: Dict[int, Tuple[float, float]] = field(default_factory=dict)
-    """Per wheel (1–4) whose back-EMF slope and viscous friction the logs do not tell apart:
-    their sum ``stall_torque_i/no_load_speed_i + b_visc_i`` (N·m·s/rad) and its std."""
+    """Per wheel (1–4) whose no-load speed or viscous friction is not determined on its own:
+    the sum ``stall_torque_i/no_load_speed_i + b_visc_i`` (N·m·s/rad) and its std."""
 
     def scenario(self, **changes: Any) -> Scenario:
         """The identified plant as a scenario for the controllers: the fitted mass, yaw
@@ -115,8 +115,9 @@ class Identification:
                 status = "determined" if self.determined[n] else "NOT determined by these logs"
                 lines.append(f"{n:<17} {self.values[n]:>11.5g} {s:>10.3g}  {status}")
         for i, (d, sd) in self.damping.items():
+            status = "determined" if sd < DETERMINED_BELOW * abs(d) else "NOT determined either"
             lines.append(f"damping of wheel {i}: stall_torque_{i}/no_load_speed_{i} + b_visc_{i} = {d:.5g} ± {sd:.2g} "
-                         "N·m·s/rad (determined)")
+                         f"N·m·s/rad ({status})")
         if self.unidentified:
             lines.append("not identifiable from these logs (combinations the Jacobian does not see):")
             lines += [f"  {u}" for u in self.unidentified]
@@ -152,7 +153,10 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
             ``read``, e.g. ``columns=...``).
         knowns: what is not fitted (geometry, rated voltage, coast mode, step); ``params``
             is a shortcut for ``Knowns(params=params)``.
-        fixed: parameters held at a value (e.g. ``{"mb": 12.3}``, a weighed mass).
+        fixed: parameters held at a value (e.g. ``{"mb": 12.3}``, a weighed mass). In
+            ``fixed``, ``priors`` and ``initial`` a per-wheel name without its number
+            (``"b_visc"``, ``"mu_roll"``, ``"stall_torque"``, ``"no_load_speed"``) stands
+            for all four wheels.
         priors: ``{name: (mean, std)}``: a Gaussian prior added to the residuals.
         initial: where the fit starts (default :data:`fmwr.identify.model.INITIAL`).
         window, stride: window length and spacing, s.
@@ -179,9 +183,10 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
         raise ValueError(f"loss must be one of {', '.join(map(repr, LOSSES))} (got {loss!r})")
     kn = knowns or Knowns(params=params or RobotParams())
     lg: List[DriveLog] = as_logs(logs, **read)
-    fixed = dict(fixed or {})
-    priors = dict(priors or {})
-    start = dict(INITIAL, **(initial or {}))
+    fixed = _per_wheel_keys(fixed or {})
+    priors = _per_wheel_keys(priors or {})
+    initial = _per_wheel_keys(initial or {})
+    start = dict(INITIAL, **initial)
     rng_bounds = bounds(kn.params)
     for name, table in (("fixed", fixed), ("priors", priors), ("initial", initial or {})):
         bad = [k for k in table if k not in PARAMETERS]
@@ -314,6 +319,23 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
                           cost=float(res.cost), rms=float(np.sqrt(np.mean(r**2))), nfev=int(res.nfev),
                           windows=n_w, command=ro.command, correlations=correlations,
                           damping=_wheel_damping(values, free, scale, cov, determined))
+
+
+#: Names that stand for one parameter per wheel (``name_1`` … ``name_4``).
+PER_WHEEL = ("stall_torque", "no_load_speed", "b_visc", "mu_roll")
+
+
+def _per_wheel_keys(table: Mapping[str, Any]) -> Dict[str, Any]:
+    """``table`` with a per-wheel name without its number given to all four wheels (a wheel
+    named on its own keeps its own value)."""
+    out: Dict[str, Any] = {}
+    for k, v in table.items():
+        if k in PER_WHEEL:
+            for i in range(1, 5):
+                out.setdefault(f"{k}_{i}", v)
+        else:
+            out[k] = v
+    return out
 
 
 def _wheel_damping(values: Mapping[str, float], free: Sequence[str], scale: np.ndarray, cov: np.ndarray,
