@@ -89,6 +89,15 @@ def test_wheel_ground_is_the_core_table() -> None:
     assert not facts.WHEEL_GROUND_NONE["slip"] and facts.WHEEL_GROUND_NONE["mu_roll"] == 0.0
 
 
+def test_wheel_losses_and_drive_are_the_core_tables() -> None:
+    for cls, key in ((fmwr.WheelLosses, "wheel_losses"), (fmwr.Drive, "drive")):
+        table = facts.PRESETS["default"][key]
+        assert [f.name for f in dataclasses.fields(cls)] == list(table)
+        assert cls().to_dict() == table
+    # per-wheel friction: one factor per wheel, all 1 (every wheel the common value)
+    assert facts.PRESETS["default"]["wheel_losses"]["mu_roll_scale"] == [1.0] * 4
+
+
 def test_references_are_the_core_defaults() -> None:
     assert fmwr.Circle().to_dict() == facts.REFERENCES["circle"]
     assert fmwr.FigureEight().to_dict() == facts.REFERENCES["figure_eight"]
