@@ -11,7 +11,8 @@ does not model:
   friction limit of the wheel's load; the wheels are separate states (with the motor's
   rotor inertia reflected through the gearbox), so hard starts spin them up and slip
   grows with the acceleration asked for;
-- **load transfer**: the loads shift with the body's acceleration (a COM above the floor);
+- **load transfer**: the loads shift with the body's acceleration (a COM above the floor;
+  the acceleration of the last command change, so the segments stay smooth);
 - **a current limit** in the motor drive: no wheel torque beyond ``torque_limit``;
 - **a deadband** in the drive: a duty below ``deadband`` is no voltage at all;
 - **odometry scale errors**: the logged distance is ``odom_scale`` × the true one, the
