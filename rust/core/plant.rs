@@ -171,7 +171,7 @@ impl Plant {
             Wheels::zeros()
         };
         let friction = if wg.mu_roll != 0.0 || wg.b_visc != 0.0 {
-            Some(Friction::at(wg, p, &loads))
+            Some(Friction::at(wg, &self.cfg.wheel_losses, p, &loads))
         } else {
             None
         };

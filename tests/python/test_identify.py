@@ -15,7 +15,10 @@ pytest.importorskip("scipy")
 
 # Recovery tolerances (relative) on 3 synthetic manoeuvres of 6 s at 10 Hz with 2 mm / 2 mrad
 # odometry noise, the mass weighed: what docs/identify.md states.
-TOLERANCE = {"Ib": 0.10, "stall_torque": 0.06, "roller_visc": 0.15, "delay": 0.15, "mu_roll": 0.25, "roller_mu": 0.25}
+TOLERANCE = {"Ib": 0.10, "stall_torque": 0.06, "roller_visc": 0.15, "delay": 0.15, "roller_mu": 0.25}
+#: Each wheel's Coulomb coefficient (truth 0.012–0.025): within this of the truth.
+MU_ROLL_ABS = 0.008
+WHEELS = range(1, 5)
 
 
 @pytest.fixture(scope="module")
@@ -37,19 +40,27 @@ def test_recovers_every_identifiable_parameter(fit_weighed):
             assert fit.values[n] == pytest.approx(TRUTH[n], rel=tol), n
     # the COM within 1 cm
     assert abs(fit.values["cx"] - TRUTH["cx"]) < 0.01 and abs(fit.values["cy"] - TRUTH["cy"]) < 0.01
-    # back-EMF slope and viscous friction act alike (τs/ω0 + b per wheel): the fit says so,
-    # and their sum is what it determines
-    assert not fit.determined["b_visc"]
+    # per-wheel Coulomb friction: each wheel's determined and near its truth, and the wheels
+    # told apart (the truth's order, least to most, 1 < 3 < 2 < 4, comes back)
+    mu = {i: fit.values[f"mu_roll_{i}"] for i in WHEELS}
+    for i in WHEELS:
+        assert fit.determined[f"mu_roll_{i}"], i
+        assert abs(mu[i] - TRUTH[f"mu_roll_{i}"]) < MU_ROLL_ABS, (i, mu[i])
+    assert sorted(WHEELS, key=mu.__getitem__) == sorted(WHEELS, key=lambda i: TRUTH[f"mu_roll_{i}"])
+    # back-EMF slope and viscous friction act alike (τs/ω0 + b per wheel, the motors shorted
+    # in the coasts): the fit says so per wheel, and their sum is what it determines
+    for i in WHEELS:
+        assert not fit.determined[f"b_visc_{i}"] and not fit.determined[f"no_load_speed_{i}"]
+        want = TRUTH[f"stall_torque_{i}"] / TRUTH[f"no_load_speed_{i}"] + TRUTH[f"b_visc_{i}"]
+        got, sd = fit.damping[i]
+        assert got == pytest.approx(want, rel=0.08) and 0 < sd < 0.05 * want
+        assert f"damping of wheel {i}" in fit.report()
     assert any("b_visc" in u for u in fit.unidentified)
-    for i in range(1, 5):
-        want = TRUTH[f"stall_torque_{i}"] / TRUTH[f"no_load_speed_{i}"] + TRUTH["b_visc"]
-        got = fit.values[f"stall_torque_{i}"] / fit.values[f"no_load_speed_{i}"] + fit.values["b_visc"]
-        assert got == pytest.approx(want, rel=0.08)
     assert "NOT determined" in fit.report()
 
 
 def test_without_a_known_mass_only_ratios_are_determined(train):
-    fit = fmwr.identify(train, fixed={"b_visc": TRUTH["b_visc"]}, stride=1.0)
+    fit = fmwr.identify(train, fixed={f"b_visc_{i}": TRUTH[f"b_visc_{i}"] for i in WHEELS}, stride=1.0)
     assert not fit.determined["mb"] and not fit.determined["stall_torque_1"]
     scale = [u for u in fit.unidentified if "torque-to-mass" in u]
     assert scale, fit.unidentified
@@ -176,6 +187,11 @@ def test_fit_arguments_are_checked(train):
         fmwr.identify(train, fixed={"mass": 12.0})
     with pytest.raises(ValueError, match=r"fixed\['mb'\] must be in"):
         fmwr.identify(train, fixed={"mb": -1.0})
+    # a per-wheel name without its number is all four wheels; a numbered one keeps its own
+    with pytest.raises(ValueError, match=r"fixed\['b_visc_1'\] must be in"):
+        fmwr.identify(train, fixed={"b_visc": -1.0})
+    fit = fmwr.identify(train[:1], fixed={"b_visc_2": 0.006, "b_visc": 0.004}, stride=2.0, max_nfev=1)
+    assert fit.fixed == {"b_visc_1": 0.004, "b_visc_2": 0.006, "b_visc_3": 0.004, "b_visc_4": 0.004}
     for kw, words in (({"stride": 0.0}, "stride"), ({"window": -1.0}, "window"), ({"loss": "l3"}, "loss"),
                       ({"max_nfev": 0}, "max_nfev"), ({"noise": (0.1, 0.1, 0.1)}, "noise")):
         with pytest.raises(ValueError, match=words):
@@ -246,3 +262,47 @@ def test_batch_rollout_is_the_steps():
     assert np.array_equal(x[11:, 1], np.repeat(x[10:11, 1], 30, axis=0))
     with pytest.raises(ValueError, match="shape"):
         d.rollout(tau[:, :2])
+
+
+# ---------------------------------------------------------------------------
+# floating coasts (decision 102)
+
+
+def test_a_floating_motor_switches_within_the_step():
+    """A command that drops to zero (the motor floating) 2.5 ms into a 5 ms rollout step:
+    the step's torque is the switching motor's average, as a 0.1 ms rollout finds it (the
+    drive alone, seeing the step's non-zero average voltage, brakes by back-EMF over the
+    whole step: 9e-3 m/s off after the coast)."""
+    from fmwr.identify.model import INITIAL, Rollouts, Window, vector
+
+    pattern = fmwr.identify.synthetic.wheel_pattern((1, 0, 0), fmwr.RobotParams())
+    t = np.arange(0.0, 2.0001, 0.1)
+    t[11:] += 0.0025
+    cmd = np.where((t < 1.1)[:, None], 6.0 * pattern, 0.0)
+    pose = np.zeros((len(t), 3))
+    pose[:, 0] = np.linspace(0.0, 1.0, len(t))
+    log = fmwr.identify.DriveLog(t=t, pose=pose, command=cmd, command_kind="voltage", velocity=np.zeros((len(t), 3)))
+    vals = vector(dict(INITIAL, delay=0.0))
+    end = {}
+    for dt in (0.005, 1e-4):
+        ro = Rollouts([log], [Window(0, 0, len(t) - 1)], fmwr.identify.Knowns(coast="floating", dt=dt))
+        states, failed = ro.run(vals)
+        assert not failed.any()
+        end[dt] = ro.predict(states)[0][-1]
+    assert end[1e-4][3] > 0.2  # still coasting
+    assert abs(end[0.005][3] - end[1e-4][3]) < 1e-4
+
+
+def test_floating_coasts_do_not_bias_the_yaw_inertia():
+    kn = fmwr.identify.Knowns(coast="floating")
+    logs = synthetic_logs(("straight", "sideways", "spin"), seed=0, knowns=kn)
+    fit = fmwr.identify(logs, knowns=kn, fixed={"mb": TRUTH["mb"]}, stride=1.0)
+    # with the switching placed to a step it came out 51 % high and the delay 21 % low
+    assert fit.values["Ib"] == pytest.approx(TRUTH["Ib"], rel=TOLERANCE["Ib"])
+    assert abs(fit.values["Ib"] - TRUTH["Ib"]) < 2 * fit.std["Ib"]
+    assert fit.values["delay"] == pytest.approx(TRUTH["delay"], rel=TOLERANCE["delay"])
+    for i in WHEELS:
+        assert fit.values[f"stall_torque_{i}"] == pytest.approx(TRUTH[f"stall_torque_{i}"], rel=TOLERANCE["stall_torque"])
+        # no back-EMF in the coasts: the no-load speeds are told apart from the viscous friction
+        assert fit.determined[f"no_load_speed_{i}"]
+        assert fit.values[f"no_load_speed_{i}"] == pytest.approx(TRUTH[f"no_load_speed_{i}"], rel=0.06)

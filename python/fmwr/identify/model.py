@@ -21,7 +21,9 @@ PARAMETERS: Tuple[str, ...] = (
     "mb", "Ib", "cx", "cy",
     "stall_torque_1", "stall_torque_2", "stall_torque_3", "stall_torque_4",
     "no_load_speed_1", "no_load_speed_2", "no_load_speed_3", "no_load_speed_4",
-    "b_visc", "mu_roll", "roller_visc", "roller_mu", "delay",
+    "b_visc_1", "b_visc_2", "b_visc_3", "b_visc_4",
+    "mu_roll_1", "mu_roll_2", "mu_roll_3", "mu_roll_4",
+    "roller_visc", "roller_mu", "delay",
 )
 #: What each parameter is, with its unit (for reports).
 DESCRIPTIONS: Dict[str, str] = {
@@ -29,7 +31,8 @@ DESCRIPTIONS: Dict[str, str] = {
     "cx": "COM x in the body frame, m", "cy": "COM y in the body frame, m",
     **{f"stall_torque_{i}": f"stall torque of motor {i} at the wheel (rated voltage), N·m" for i in range(1, 5)},
     **{f"no_load_speed_{i}": f"no-load wheel speed of motor {i} (rated voltage), rad/s" for i in range(1, 5)},
-    "b_visc": "viscous wheel friction, N·m·s/rad", "mu_roll": "Coulomb (rolling) wheel friction coefficient",
+    **{f"b_visc_{i}": f"viscous friction of wheel {i} at the mean load, N·m·s/rad" for i in range(1, 5)},
+    **{f"mu_roll_{i}": f"Coulomb (rolling) friction coefficient of wheel {i}" for i in range(1, 5)},
     "roller_visc": "viscous roller loss, N·s/m", "roller_mu": "Coulomb roller loss coefficient",
     "delay": "command delay, s",
 }
@@ -39,14 +42,16 @@ TYPICAL: Dict[str, float] = {
     "mb": 10.0, "Ib": 0.5, "cx": 0.05, "cy": 0.05,
     **{f"stall_torque_{i}": 2.0 for i in range(1, 5)},
     **{f"no_load_speed_{i}": 25.0 for i in range(1, 5)},
-    "b_visc": 0.005, "mu_roll": 0.02, "roller_visc": 1.0, "roller_mu": 0.02, "delay": 0.05,
+    **{f"b_visc_{i}": 0.005 for i in range(1, 5)}, **{f"mu_roll_{i}": 0.02 for i in range(1, 5)},
+    "roller_visc": 1.0, "roller_mu": 0.02, "delay": 0.05,
 }
 #: Where the fit starts unless told otherwise.
 INITIAL: Dict[str, float] = {
     "mb": 10.0, "Ib": 0.4, "cx": 0.0, "cy": 0.0,
     **{f"stall_torque_{i}": 1.5 for i in range(1, 5)},
     **{f"no_load_speed_{i}": 20.0 for i in range(1, 5)},
-    "b_visc": 0.002, "mu_roll": 0.01, "roller_visc": 0.5, "roller_mu": 0.01, "delay": 0.02,
+    **{f"b_visc_{i}": 0.002 for i in range(1, 5)}, **{f"mu_roll_{i}": 0.01 for i in range(1, 5)},
+    "roller_visc": 0.5, "roller_mu": 0.01, "delay": 0.02,
 }
 
 
@@ -55,13 +60,24 @@ def bounds(params: RobotParams) -> Dict[str, Tuple[float, float]]:
     b: Dict[str, Tuple[float, float]] = {
         "mb": (0.2, 500.0), "Ib": (1e-3, 100.0),
         "cx": (-0.9 * params.a, 0.9 * params.a), "cy": (-0.9 * params.b, 0.9 * params.b),
-        "b_visc": (0.0, 1.0), "mu_roll": (0.0, 0.5), "roller_visc": (0.0, 100.0), "roller_mu": (0.0, 0.5),
+        "roller_visc": (0.0, 100.0), "roller_mu": (0.0, 0.5),
         "delay": (0.0, 0.3),
     }
     for i in range(1, 5):
         b[f"stall_torque_{i}"] = (0.01, 1e3)
         b[f"no_load_speed_{i}"] = (0.5, 1e3)
+        b[f"b_visc_{i}"] = (0.0, 1.0)
+        b[f"mu_roll_{i}"] = (0.0, 0.5)
     return b
+
+
+def per_wheel(values: Mapping[str, float], name: str) -> Tuple[float, Tuple[float, ...]]:
+    """Wheel friction ``name`` (``"b_visc"`` or ``"mu_roll"``) as the plant holds it: the
+    wheels' mean (the wheel–ground value) and each wheel's factor on it (``WheelLosses``'s
+    ``<name>_scale``; decision 101)."""
+    v = [float(values[f"{name}_{i}"]) for i in range(1, 5)]
+    common = sum(v) / 4.0
+    return common, tuple(x / common for x in v) if common > 0.0 else (1.0,) * 4
 
 
 @dataclass(frozen=True)
@@ -92,15 +108,16 @@ def scenario_of(values: Mapping[str, float], knowns: Knowns, *, command: str = "
     COM, no noise), with runaway bounds out of the way (a log goes where it goes)."""
     p = knowns.params
     params = RobotParams(**{**p.to_dict(), "mb": float(values["mb"]), "Ib": float(values["Ib"])})
+    mu, mu_scale = per_wheel(values, "mu_roll")
+    b, b_scale = per_wheel(values, "b_visc")
     return Scenario(
         params=params,
         x0=tuple(float(v) for v in x0),
         com_x=Constant(float(values["cx"])), com_y=Constant(float(values["cy"])),
         payload=Constant(0.0), slip=Constant(0.0),
-        wheel_ground=WheelGround(slip=False, mu_roll=float(values["mu_roll"]), omega_s=knowns.omega_s,
-                                 b_visc=float(values["b_visc"])),
+        wheel_ground=WheelGround(slip=False, mu_roll=mu, omega_s=knowns.omega_s, b_visc=b),
         wheel_losses=WheelLosses(roller_visc=float(values["roller_visc"]), roller_mu=float(values["roller_mu"]),
-                                 roller_speed_s=knowns.roller_speed_s),
+                                 roller_speed_s=knowns.roller_speed_s, mu_roll_scale=mu_scale, b_visc_scale=b_scale),
         drive=Drive(command=command, voltage=knowns.voltage,
                     stall_torque=tuple(float(values[f"stall_torque_{i}"]) for i in range(1, 5)),
                     no_load_speed=tuple(float(values[f"no_load_speed_{i}"]) for i in range(1, 5)),
@@ -168,6 +185,23 @@ def held_average(t0: float, steps: int, dt: float, delay: float, t: np.ndarray, 
     return np.diff(held_integral(edges, t, cmd), axis=0) / dt
 
 
+def floating_switch_volts(volts: np.ndarray, on: np.ndarray, theta_dot: np.ndarray, no_load_speed: np.ndarray,
+                          rated: float) -> np.ndarray:
+    """The voltage that gives a floating motor's exact step-average torque in a step where it
+    switches (decision 102).
+
+    A step in which a wheel's command is non-zero for the fraction ``on`` (0 < on < 1) of
+    the time: the motor pulls ``τs (V/V_rated − θ̇/ω0)`` while driven and nothing while
+    floating, on average ``τs (V̄/V_rated − on θ̇/ω0)`` (``V̄``: the step's average voltage,
+    the floating part counted as 0). The drive, seeing the non-zero ``V̄``, would apply the
+    back-EMF term over the whole step; the voltage ``V̄ + (1 − on) V_rated θ̇/ω0`` makes its
+    torque (from the wheel speed at the step's start, as the drive reads it) that average.
+    Steps wholly driven or wholly floating are returned as they are."""
+    switching = (on > 0.0) & (on < 1.0)
+    out: np.ndarray = np.where(switching, volts + (1.0 - on) * rated * theta_dot / no_load_speed, volts)
+    return out
+
+
 class Rollouts:
     """Open-loop rollouts of windows under many parameter sets, in one batch.
 
@@ -206,8 +240,11 @@ class Rollouts:
             d["mass"] = {"kind": "constant", "value": v["mb"]}
             d["com_x"] = {"kind": "constant", "value": v["cx"]}
             d["com_y"] = {"kind": "constant", "value": v["cy"]}
-            d["wheel_ground"] = {**d["wheel_ground"], "b_visc": v["b_visc"], "mu_roll": v["mu_roll"]}
-            d["wheel_losses"] = {**d["wheel_losses"], "roller_visc": v["roller_visc"], "roller_mu": v["roller_mu"]}
+            mu, mu_scale = per_wheel(v, "mu_roll")
+            b, b_scale = per_wheel(v, "b_visc")
+            d["wheel_ground"] = {**d["wheel_ground"], "b_visc": b, "mu_roll": mu}
+            d["wheel_losses"] = {**d["wheel_losses"], "roller_visc": v["roller_visc"], "roller_mu": v["roller_mu"],
+                                 "mu_roll_scale": list(mu_scale), "b_visc_scale": list(b_scale)}
             d["drive"] = {**d["drive"], "stall_torque": [v[f"stall_torque_{i}"] for i in range(1, 5)],
                           "no_load_speed": [v[f"no_load_speed_{i}"] for i in range(1, 5)]}
             d["x0"] = self.x0[w].tolist()
@@ -233,13 +270,44 @@ class Rollouts:
             wd = self.windows[int(w)]
             tau[:, j] = held_average(self.t0[w], self.steps, dt, delay[j], self.logs[wd.log].t, self.cmd[wd.log])
         plant = _fmwr.BatchPlant(self._dicts(vals, win), [0] * len(win), None)
-        # every step of every rollout in one call into the core
-        states, failures = plant.rollout(np.ascontiguousarray(tau))
+        on = self._on_fraction(win, delay) if self.command == "voltage" and self.knowns.coast == "floating" else None
+        if on is None or not ((on > 0.0) & (on < 1.0)).any():
+            # every step of every rollout in one call into the core
+            states, failures = plant.rollout(np.ascontiguousarray(tau))
+            fail_steps = [(f[0], f[4]) for f in failures]
+        else:
+            states, fail_steps = self._stepped(plant, tau, on, vals[:, [PARAMETERS.index(f"no_load_speed_{i}")
+                                                                         for i in range(1, 5)]])
         failed = np.zeros(len(win), dtype=bool)
-        for f in failures:
-            failed[f[0]] = True
-            states[f[4] + 1:, f[0]] = np.nan
+        for j, k in fail_steps:
+            failed[j] = True
+            states[k + 1:, j] = np.nan
         return states, failed
+
+    def _on_fraction(self, win: np.ndarray, delay: np.ndarray) -> np.ndarray:
+        """Per step, rollout and wheel: the fraction of the step the (delayed) command is non-zero."""
+        on = np.empty((self.steps, len(win), 4))
+        for j, w in enumerate(win):
+            wd = self.windows[int(w)]
+            live = (self.cmd[wd.log] != 0.0).astype(np.float64)
+            on[:, j] = held_average(self.t0[w], self.steps, self.knowns.dt, delay[j], self.logs[wd.log].t, live)
+        return on
+
+    def _stepped(self, plant: Any, volts: np.ndarray, on: np.ndarray,
+                 no_load_speed: np.ndarray) -> Tuple[np.ndarray, List[Tuple[int, int]]]:
+        """The rollout a step at a time, each switching step's voltage set from the wheel
+        speeds at its start (:func:`floating_switch_volts`)."""
+        from ..conventions import wheel_speeds
+
+        states = np.empty((self.steps + 1, volts.shape[1], 6))
+        states[0] = plant.states()
+        fail_steps: List[Tuple[int, int]] = []
+        for k in range(self.steps):
+            th = wheel_speeds(states[k], self.knowns.params)
+            v = floating_switch_volts(volts[k], on[k], th, no_load_speed, self.knowns.voltage)
+            states[k + 1], failures = plant.step(np.ascontiguousarray(v), None)
+            fail_steps += [(f[0], k) for f in failures]
+        return states, fail_steps
 
     def predict(self, states: np.ndarray, win: Optional[np.ndarray] = None) -> List[np.ndarray]:
         """Each rollout's states at its window's log samples after the start: a list of
@@ -262,4 +330,4 @@ def vector(values: Mapping[str, float]) -> np.ndarray:
 
 
 __all__ = ["DESCRIPTIONS", "INITIAL", "PARAMETERS", "TYPICAL", "Knowns", "Rollouts", "Window", "bounds",
-           "command_volts", "scenario_of", "vector", "windows_of"]
+           "command_volts", "floating_switch_volts", "per_wheel", "scenario_of", "vector", "windows_of"]

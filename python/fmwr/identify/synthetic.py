@@ -12,7 +12,7 @@ import numpy as np
 from .. import _fmwr, conventions
 from ..params import RobotParams
 from .logs import DriveLog
-from .model import Knowns, held_average, scenario_of
+from .model import Knowns, floating_switch_volts, held_average, scenario_of
 
 #: The manoeuvres :func:`synthetic_logs` knows: body-frame direction ``(v_x, v_y, L φ̇)``.
 MANOEUVRES: Dict[str, Tuple[float, float, float]] = {
@@ -24,12 +24,15 @@ MANOEUVRES: Dict[str, Tuple[float, float, float]] = {
 }
 
 #: The robot :func:`synthetic_logs` drives unless told otherwise (a 12 V, 12 kg robot
-#: whose motors differ by a few percent, a COM off centre, rollers that lose).
+#: whose motors differ by a few percent and whose wheels' friction differs by up to 2×,
+#: a COM off centre, rollers that lose).
 TRUTH: Dict[str, float] = {
     "mb": 12.0, "Ib": 0.5, "cx": 0.03, "cy": -0.02,
     "stall_torque_1": 2.0, "stall_torque_2": 2.1, "stall_torque_3": 1.9, "stall_torque_4": 2.05,
     "no_load_speed_1": 25.0, "no_load_speed_2": 24.0, "no_load_speed_3": 26.0, "no_load_speed_4": 25.5,
-    "b_visc": 0.004, "mu_roll": 0.015, "roller_visc": 1.5, "roller_mu": 0.01, "delay": 0.04,
+    "b_visc_1": 0.003, "b_visc_2": 0.005, "b_visc_3": 0.004, "b_visc_4": 0.0045,
+    "mu_roll_1": 0.012, "mu_roll_2": 0.02, "mu_roll_3": 0.015, "mu_roll_4": 0.025,
+    "roller_visc": 1.5, "roller_mu": 0.01, "delay": 0.04,
 }
 
 # Duty levels over time of one manoeuvre: drive, coast, drive back at another level, coast.
@@ -104,8 +107,16 @@ def synthetic_logs(manoeuvres: Sequence[str] = tuple(MANOEUVRES), *, truth: Opti
     # what the motors see: the held command delay late, as volts (the fit reads it the same way)
     tau_all = np.stack([held_average(0.0, steps, dt, truth["delay"], t, d * vb[:, None])
                         for t, d, vb in zip(times, sent, vbat)], axis=1)
+    # a floating motor's switching steps get their exact average torque (decision 102)
+    floating = kn.coast == "floating"
+    on_all = np.stack([held_average(0.0, steps, dt, truth["delay"], t, (d != 0.0).astype(np.float64))
+                       for t, d in zip(times, sent)], axis=1) if floating else None
+    w0 = np.array([truth[f"no_load_speed_{i}"] for i in range(1, 5)])
     for k in range(steps):
-        x, failures = plant.step(np.ascontiguousarray(tau_all[k]), None)
+        v = tau_all[k]
+        if on_all is not None:
+            v = floating_switch_volts(v, on_all[k], conventions.wheel_speeds(states[k], kn.params), w0, kn.voltage)
+        x, failures = plant.step(np.ascontiguousarray(v), None)
         if failures:
             raise ValueError(f"the synthetic robot diverged: {failures[0][2]}")
         states[k + 1] = x
