@@ -16,12 +16,12 @@ import numpy as np
 
 from fmwr import _fmwr
 from fmwr.identify import TRUTH, synthetic_logs
-from fmwr.identify.model import PARAMETERS, Knowns, Rollouts, held_average, vector, windows_of
+from fmwr.identify.model import HELD, PARAMETERS, Knowns, Rollouts, held_average, vector, windows_of
 
 
 def one_by_one(ro: Rollouts, values: np.ndarray, rows: np.ndarray) -> None:
     """The same rollouts, one batch plant of one robot each."""
-    dicts = ro._dicts(values, rows)
+    dicts = ro._dicts(values, ro.x0[rows])  # exact odometry: the logged starts
     delay = values[:, PARAMETERS.index("delay")]
     for j, (d, w) in enumerate(zip(dicts, rows)):
         wd = ro.windows[int(w)]
@@ -36,7 +36,7 @@ def per_step(ro: Rollouts, values: np.ndarray, rows: np.ndarray) -> None:
     delay = values[:, PARAMETERS.index("delay")]
     tau = np.stack([held_average(ro.t0[w], ro.steps, ro.knowns.dt, delay[j], ro.logs[ro.windows[int(w)].log].t,
                                  ro.cmd[ro.windows[int(w)].log]) for j, w in enumerate(rows)], axis=1)
-    plant = _fmwr.BatchPlant(ro._dicts(values, rows), [0] * len(rows), None)
+    plant = _fmwr.BatchPlant(ro._dicts(values, ro.x0[rows]), [0] * len(rows), None)
     for s in range(ro.steps):
         plant.step(np.ascontiguousarray(tau[s]), None)
 
@@ -48,7 +48,8 @@ def main() -> None:
     logs = synthetic_logs(("straight", "sideways", "spin"))
     wins = windows_of(logs, 1.0, 0.5)
     ro = Rollouts(logs, wins, Knowns())
-    n_sets = len(PARAMETERS) + 1
+    # the default fit's Jacobian: the held odometry scales are not among its columns
+    n_sets = len(PARAMETERS) - len(HELD) + 1
     values = np.repeat(vector(TRUTH)[None], n_sets * len(wins), axis=0)
     rows = np.tile(np.arange(len(wins)), n_sets)
     times: dict = {"one call": [], "one call per step": [], "one plant per rollout": []}

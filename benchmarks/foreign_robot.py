@@ -15,8 +15,10 @@ does not model:
   the acceleration of the last command change, so the segments stay smooth);
 - **a current limit** in the motor drive: no wheel torque beyond ``torque_limit``;
 - **a deadband** in the drive: a duty below ``deadband`` is no voltage at all;
-- **odometry scale errors**: the logged distance is ``odom_scale`` × the true one, the
-  logged heading ``gyro_scale`` × the true turn;
+- **odometry scale errors**: wheel odometry with a wrong wheel radius and a wrong track:
+  each turn it integrates is ``gyro_scale`` × the true one, each distance ``odom_scale`` ×
+  the true one, formed in the body frame and rotated into the world by the *logged*
+  heading (integrated at 1 kHz, as :data:`ODOMETRY_DT`);
 - Coulomb friction in each wheel's gearbox that does not depend on the load.
 
 Run it to print what a straight run looks like: ``python benchmarks/foreign_robot.py``.
@@ -57,6 +59,9 @@ FOREIGN: Dict[str, float] = {
     "gyro_scale": 0.98,           # logged turn / true turn
     "delay": 0.04,                # s between a logged command and the motors
 }
+
+#: The odometry's integration step, s (an encoder rate).
+ODOMETRY_DT = 1e-3
 
 # Duty levels over time: drive, coast, drive back at another level, coast (as the fmwr logs).
 _KNOTS_T = np.array([0.0, 0.3, 0.6, 2.0, 2.3, 3.1, 3.4, 4.6, 4.9, 6.0])
@@ -167,6 +172,22 @@ def simulate(robot: ForeignRobot, t: np.ndarray, duty: np.ndarray, vbat: np.ndar
     return out
 
 
+def odometry(t: np.ndarray, x: np.ndarray, odom_scale: float, gyro_scale: float) -> np.ndarray:
+    """The pose and inertial velocity ``(n, 6)`` that wheel odometry with scale errors logs
+    from the true states ``x`` (``(n, ≥6)``: pose, then the body twist) at times ``t``
+    (a fine grid, from the start at the origin): the logged heading ``gyro_scale`` φ, and
+    the logged position the integral (trapezoidal) of ``odom_scale`` × the body velocity
+    rotated by the logged heading."""
+    phi = gyro_scale * x[:, 2]
+    c, s = np.cos(phi), np.sin(phi)
+    vx = odom_scale * (c * x[:, 3] - s * x[:, 4])
+    vy = odom_scale * (s * x[:, 3] + c * x[:, 4])
+    h = np.diff(t)
+    px = np.concatenate([[x[0, 0]], x[0, 0] + np.cumsum(0.5 * h * (vx[1:] + vx[:-1]))])
+    py = np.concatenate([[x[0, 1]], x[0, 1] + np.cumsum(0.5 * h * (vy[1:] + vy[:-1]))])
+    return np.stack([px, py, phi, vx, vy, gyro_scale * x[:, 5]], axis=1)
+
+
 def foreign_logs(manoeuvres: Sequence[str] = tuple(MANOEUVRES), *, truth: Optional[Mapping[str, float]] = None,
                  duration: float = 6.0, rate: float = 10.0, jitter: float = 0.3, seed: int = 0,
                  noise_pose: Sequence[float] = (0.002, 0.002), noise_velocity: Sequence[float] = (0.01, 0.02),
@@ -187,13 +208,11 @@ def foreign_logs(manoeuvres: Sequence[str] = tuple(MANOEUVRES), *, truth: Option
         t = t[t <= duration]
         duty = np.interp(t, knots_t, _KNOTS_D)[:, None] * pattern
         vbat = battery - 0.5 * np.abs(duty).mean(axis=1)
-        x = simulate(robot, t, duty, vbat, t, duration)
-        phi = x[:, 2]
-        c, s = np.cos(phi), np.sin(phi)
-        vel = np.stack([c * x[:, 3] - s * x[:, 4], s * x[:, 3] + c * x[:, 4], x[:, 5]], axis=1)
-        # odometry: distances and turns scaled, then noisy
-        pose = np.stack([k["odom_scale"] * x[:, 0], k["odom_scale"] * x[:, 1], k["gyro_scale"] * phi], axis=1)
-        vel = vel * np.array([k["odom_scale"], k["odom_scale"], k["gyro_scale"]])
+        # the odometry integrates on a fine grid that holds the log's samples
+        fine = np.union1d(np.arange(0.0, duration, ODOMETRY_DT), t)
+        x = simulate(robot, t, duty, vbat, fine, duration)
+        odo = odometry(fine, x, k["odom_scale"], k["gyro_scale"])[np.searchsorted(fine, t)]
+        pose, vel = odo[:, :3], odo[:, 3:]
         pose = pose + rng.normal(size=pose.shape) * np.array([noise_pose[0], noise_pose[0], noise_pose[1]])
         vel = vel + rng.normal(size=vel.shape) * np.array([noise_velocity[0], noise_velocity[0], noise_velocity[1]])
         vb = vbat + rng.normal(size=len(t)) * 0.02

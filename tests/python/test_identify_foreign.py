@@ -72,7 +72,24 @@ def test_its_effects_act():
     quiet = {"noise_pose": (0.0, 0.0), "noise_velocity": (0.0, 0.0)}
     exact = fr.foreign_logs(("combined",), duration=2.0, truth={"odom_scale": 1.0, "gyro_scale": 1.0}, **quiet)[0]
     scaled = fr.foreign_logs(("combined",), duration=2.0, truth={"odom_scale": 1.05, "gyro_scale": 0.9}, **quiet)[0]
-    np.testing.assert_allclose(scaled.pose, exact.pose * np.array([1.05, 1.05, 0.9]), rtol=1e-12, atol=1e-15)
+    # turns are scaled; the twist is scaled and turned by the heading error (−0.1 φ)
+    phi = exact.pose[:, 2]
+    np.testing.assert_allclose(scaled.pose[:, 2], 0.9 * phi, rtol=1e-12, atol=1e-15)
+    c, s = np.cos(-0.1 * phi), np.sin(-0.1 * phi)
+    v = exact.velocity
+    want = np.stack([1.05 * (c * v[:, 0] - s * v[:, 1]), 1.05 * (s * v[:, 0] + c * v[:, 1]), 0.9 * v[:, 2]], axis=1)
+    np.testing.assert_allclose(scaled.velocity, want, rtol=1e-9, atol=1e-12)
+    # positions: fmwr's odometry model, applied to the exact log's 10 Hz samples, agrees with
+    # this robot's 1 kHz integration (two implementations) within 0.1 mm (17 µm measured) ...
+    from fmwr.identify.model import odometry
+
+    x = np.concatenate([exact.pose, exact.velocity], axis=1)[:, None, :]
+    model = odometry(x, 1.05, 0.9)[:, 0]
+    assert np.abs(model[:, :2] - scaled.pose[:, :2]).max() < 1e-4
+    np.testing.assert_allclose(model[:, 2:], np.concatenate([scaled.pose[:, 2:], scaled.velocity], axis=1), atol=1e-9)
+    # ... while scaling the world-frame positions instead misses by over 2 mm (2.9 measured, on
+    # 17 × 10 cm and 15°): the heading error turns every later displacement
+    assert np.abs(exact.pose[:, :2] * 1.05 - scaled.pose[:, :2]).max() > 2e-3
 
 
 def test_the_fit_and_baselines_run_on_its_logs():

@@ -15,6 +15,7 @@ from ..scenario import Actuator, Drive, Scenario
 from .logs import DriveLog, as_logs
 from .model import (
     DESCRIPTIONS,
+    HELD,
     INITIAL,
     PARAMETERS,
     TYPICAL,
@@ -55,7 +56,8 @@ class Identification:
         std: the standard deviation of each fitted parameter (Jacobian at the solution,
             scaled by the residuals' spread); ``inf`` along an undetermined direction.
         free: the fitted parameters, in order.
-        fixed: the parameters held at a given value.
+        fixed: the parameters held at a given value (the odometry's scales at 1 unless
+            given or freed: :data:`fmwr.identify.model.HELD`).
         determined: per fitted parameter, whether the logs determine it (its std below
             :data:`DETERMINED_BELOW` of its size).
         unidentified: the parameter combinations the logs do not determine (from the
@@ -84,6 +86,9 @@ class Identification:
     damping: Dict[int, Tuple[float, float]] = field(default_factory=dict)
     """Per wheel (1–4) whose no-load speed or viscous friction is not determined on its own:
     the sum ``stall_torque_i/no_load_speed_i + b_visc_i`` (N·m·s/rad) and its std."""
+    held: Tuple[str, ...] = ()
+    """The parameters of ``fixed`` held at their default because nobody named them
+    (:data:`fmwr.identify.model.HELD`: the odometry exact)."""
 
     def scenario(self, **changes: Any) -> Scenario:
         """The identified plant as a scenario for the controllers: the fitted mass, yaw
@@ -108,7 +113,9 @@ class Identification:
         lines = [f"fit on {self.windows} windows, {self.nfev} evaluations; RMS normalised residual {self.rms:.3g}",
                  f"{'parameter':<17} {'value':>11} {'std':>10}  status"]
         for n in PARAMETERS:
-            if n in self.fixed:
+            if n in self.held:
+                lines.append(f"{n:<17} {self.values[n]:>11.5g} {'':>10}  held (off; free=[{n!r}] fits it)")
+            elif n in self.fixed:
                 lines.append(f"{n:<17} {self.values[n]:>11.5g} {'':>10}  fixed")
             else:
                 s = self.std[n]
@@ -130,6 +137,12 @@ def _combination(v: np.ndarray, names: Sequence[str]) -> str:
     big = [i for i in np.argsort(-np.abs(v)) if abs(v[i]) > 0.05][:8]
     text = " ".join(f"{v[i]:+.2f}·{names[i]}" for i in big)
     involved = {names[i] for i in big}
+    if involved & set(HELD):
+        # decision 104: the logs see speeds only through the odometry, and no wheel speed is logged
+        return text + ("  (the odometry's scales and the motors' speeds and torques scale together: only the "
+                       "ratio odom_scale_xy/odom_scale_phi (against the known a + b) and the motors in logged units "
+                       "are determined; fix odom_scale_phi (a calibrated gyro), odom_scale_xy (a measured distance) "
+                       "or the no_load_speed_i (the datasheet's speed at the wheel))")
     viscous = {f"b_visc_{i}" for i in range(1, 5)}
     scale_like = {"mb", "Ib", "roller_visc"} | viscous | {f"stall_torque_{i}" for i in range(1, 5)}
     if "mb" in involved and len(involved & scale_like) >= 3:
@@ -145,7 +158,7 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
              fixed: Optional[Mapping[str, float]] = None, priors: Optional[Mapping[str, Tuple[float, float]]] = None,
              initial: Optional[Mapping[str, float]] = None, window: float = 1.0, stride: float = 0.5,
              noise: Tuple[float, float, float, float] = (0.005, 0.005, 0.02, 0.04), loss: str = "soft_l1",
-             max_nfev: int = 60, **read: Any) -> Identification:
+             max_nfev: int = 60, free: Sequence[str] = (), **read: Any) -> Identification:
     """Fit the plant to drive logs.
 
     Args:
@@ -159,6 +172,10 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
             for all four wheels.
         priors: ``{name: (mean, std)}``: a Gaussian prior added to the residuals.
         initial: where the fit starts (default :data:`fmwr.identify.model.INITIAL`).
+        free: parameters that are held unless named here: the odometry's distance and
+            heading scales ``odom_scale_xy``, ``odom_scale_phi`` (:data:`fmwr.identify.model.HELD`,
+            held at 1: exact odometry; decision 104). ``fixed`` holds them at a
+            calibrated value instead.
         window, stride: window length and spacing, s.
         noise: the residuals' scales: position (m), heading (rad), speed (m/s), yaw rate (rad/s).
         loss: SciPy's robust loss (``"soft_l1"``, ``"huber"``, ``"cauchy"``, ``"linear"``).
@@ -168,8 +185,9 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
         An :class:`Identification` (``.report()``, ``.scenario()``).
 
     Raises:
-        ValueError: an unknown parameter name, a fixed value outside its range, logs
-            too short for one window.
+        ValueError: an unknown parameter name, a fixed or initial value that is not a
+            number in its range, a parameter both fixed and freed, a prior on a held
+            parameter, logs too short for one window.
     """
     optimize = _require_scipy()
     for name, x in (("window", window), ("stride", stride), *((f"noise[{i}]", v) for i, v in enumerate(noise))):
@@ -188,15 +206,30 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
     initial = _per_wheel_keys(initial or {})
     start = dict(INITIAL, **initial)
     rng_bounds = bounds(kn.params)
-    for name, table in (("fixed", fixed), ("priors", priors), ("initial", initial or {})):
+    freed = (free,) if isinstance(free, str) else tuple(free)
+    for name, table in (("fixed", fixed), ("priors", priors), ("initial", initial or {}), ("free", freed)):
         bad = [k for k in table if k not in PARAMETERS]
         if bad:
             raise ValueError(f"unknown parameter(s) {bad} in {name}; valid: {', '.join(PARAMETERS)}")
+    both = [k for k in freed if k in fixed]
+    if both:
+        raise ValueError(f"parameter(s) {both} are both fixed and free")
+    for k, v in initial.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not np.isfinite(v):
+            raise ValueError(f"initial[{k!r}] must be a finite number ({DESCRIPTIONS[k]}) (got {v!r})")
     for k, v in fixed.items():
         lo, hi = rng_bounds[k]
-        if not (np.isfinite(v) and lo <= v <= hi):
-            raise ValueError(f"fixed[{k!r}] must be in [{lo}, {hi}] ({DESCRIPTIONS[k]}) (got {v!r})")
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not (np.isfinite(v) and lo <= v <= hi):
+            raise ValueError(f"fixed[{k!r}] must be a number in [{lo}, {hi}] ({DESCRIPTIONS[k]}) (got {v!r})")
+    held = tuple(k for k in HELD if k not in freed and k not in fixed)
+    fixed = {**fixed, **{k: HELD[k] for k in held}}
+    for k, v in fixed.items():
         start[k] = float(v)
+    for name, table in (("priors", priors), ("initial", initial)):
+        on_held = [k for k in table if k in held]
+        if on_held:
+            raise ValueError(f"{name} for held parameter(s) {on_held}: they are held at {HELD[on_held[0]]:g} "
+                             f"unless named in free=[...]")
     for k, (mu, sd) in priors.items():
         if not (np.isfinite(mu) and np.isfinite(sd) and sd > 0):
             raise ValueError(f"priors[{k!r}] must be (mean, std) with std > 0 (got {(mu, sd)!r})")
@@ -290,7 +323,9 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
     std_theta = np.sqrt(var)
     values = {n: float(x) for n, x in zip(PARAMETERS, full(theta))}
     std = {n: float(std_theta[i] * scale[i]) for i, n in enumerate(free)}
-    determined = {n: bool(std[n] < DETERMINED_BELOW * max(abs(values[n]), TYPICAL[n])) for n in free}
+    # a parameter's size is measured from where it is off: 0, or 1 for a scale (HELD)
+    determined = {n: bool(std[n] < DETERMINED_BELOW * max(abs(values[n] - HELD.get(n, 0.0)), TYPICAL[n]))
+                  for n in free}
     traded: Set[str] = set()
     for i in range(1, 5):
         # a wheel's viscous friction and its motor's no-load speed trade against each other
@@ -318,7 +353,7 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
                           determined=determined, unidentified=unident, singular_values=S, knowns=kn,
                           cost=float(res.cost), rms=float(np.sqrt(np.mean(r**2))), nfev=int(res.nfev),
                           windows=n_w, command=ro.command, correlations=correlations,
-                          damping=_wheel_damping(values, free, scale, cov, determined))
+                          damping=_wheel_damping(values, free, scale, cov, determined), held=held)
 
 
 #: Names that stand for one parameter per wheel (``name_1`` … ``name_4``).

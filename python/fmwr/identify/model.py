@@ -24,7 +24,11 @@ PARAMETERS: Tuple[str, ...] = (
     "b_visc_1", "b_visc_2", "b_visc_3", "b_visc_4",
     "mu_roll_1", "mu_roll_2", "mu_roll_3", "mu_roll_4",
     "roller_visc", "roller_mu", "delay",
+    "odom_scale_xy", "odom_scale_phi",
 )
+#: Parameters of the odometry, not of the robot the simulator drives (decision 104), and the
+#: value each is held at unless the fit frees it: 1, exact odometry (the effect off).
+HELD: Dict[str, float] = {"odom_scale_xy": 1.0, "odom_scale_phi": 1.0}
 #: What each parameter is, with its unit (for reports).
 DESCRIPTIONS: Dict[str, str] = {
     "mb": "body mass, kg", "Ib": "body yaw inertia about the COM, kg·m²",
@@ -35,6 +39,8 @@ DESCRIPTIONS: Dict[str, str] = {
     **{f"mu_roll_{i}": f"Coulomb (rolling) friction coefficient of wheel {i}" for i in range(1, 5)},
     "roller_visc": "viscous roller loss, N·s/m", "roller_mu": "Coulomb roller loss coefficient",
     "delay": "command delay, s",
+    "odom_scale_xy": "odometry's distance scale: logged distance / true distance",
+    "odom_scale_phi": "odometry's heading scale: logged turn / true turn",
 }
 #: A typical size of each parameter: the scale of the fit's normalised variables, and what
 #: an uncertainty is compared with when the value itself is near zero.
@@ -44,6 +50,8 @@ TYPICAL: Dict[str, float] = {
     **{f"no_load_speed_{i}": 25.0 for i in range(1, 5)},
     **{f"b_visc_{i}": 0.005 for i in range(1, 5)}, **{f"mu_roll_{i}": 0.02 for i in range(1, 5)},
     "roller_visc": 1.0, "roller_mu": 0.02, "delay": 0.05,
+    # a scale is compared with 1 (HELD), not 0: its size is its error, a few percent
+    "odom_scale_xy": 0.02, "odom_scale_phi": 0.02,
 }
 #: Where the fit starts unless told otherwise.
 INITIAL: Dict[str, float] = {
@@ -52,6 +60,7 @@ INITIAL: Dict[str, float] = {
     **{f"no_load_speed_{i}": 20.0 for i in range(1, 5)},
     **{f"b_visc_{i}": 0.002 for i in range(1, 5)}, **{f"mu_roll_{i}": 0.01 for i in range(1, 5)},
     "roller_visc": 0.5, "roller_mu": 0.01, "delay": 0.02,
+    **HELD,
 }
 
 
@@ -62,6 +71,7 @@ def bounds(params: RobotParams) -> Dict[str, Tuple[float, float]]:
         "cx": (-0.9 * params.a, 0.9 * params.a), "cy": (-0.9 * params.b, 0.9 * params.b),
         "roller_visc": (0.0, 100.0), "roller_mu": (0.0, 0.5),
         "delay": (0.0, 0.3),
+        "odom_scale_xy": (0.5, 2.0), "odom_scale_phi": (0.5, 2.0),
     }
     for i in range(1, 5):
         b[f"stall_torque_{i}"] = (0.01, 1e3)
@@ -137,6 +147,54 @@ def command_volts(log: DriveLog, knowns: Knowns) -> Tuple[np.ndarray, str]:
         return log.command, "voltage"
     vb = log.battery if log.battery is not None else np.full(len(log), knowns.voltage)
     return np.clip(log.command, -1.0, 1.0) * vb[:, None], "voltage"
+
+
+def odometry(states: np.ndarray, scale_xy: Any, scale_phi: Any) -> np.ndarray:
+    """True states as odometry with scale errors logs them (decision 104).
+
+    ``states``: ``(n + 1, R, 6)`` ``[x, y, φ, ẋ, ẏ, φ̇]`` of ``R`` rollouts on a time grid,
+    each starting (row 0) where the logged pose starts; ``scale_xy``, ``scale_phi``: scalars
+    or ``(R,)``. Odometry integrates increments: the heading's are ``scale_phi`` × the true
+    turn, and the position's are formed in the body frame, ``scale_xy`` × the true
+    distance, and rotated into the world by the *logged* heading. So the logged heading is
+    ``φ₀ + scale_phi (φ − φ₀)``; a position increment is the true one times ``scale_xy``,
+    rotated by the heading error ``(scale_phi − 1)(φ − φ₀)`` (taken at the step's midpoint);
+    the logged velocities are the true ones scaled and rotated alike."""
+    sxy = np.asarray(scale_xy, dtype=np.float64)
+    sphi = np.asarray(scale_phi, dtype=np.float64)
+    phi0 = states[0, :, 2]
+    turn = states[:, :, 2] - phi0
+    err = (sphi - 1.0) * turn
+    mid = 0.5 * (err[1:] + err[:-1])
+    c, s = np.cos(mid), np.sin(mid)
+    dp = np.diff(states[:, :, :2], axis=0)
+    out = np.empty_like(states)
+    out[0, :, :2] = states[0, :, :2]
+    out[1:, :, 0] = states[0, :, 0] + np.cumsum(sxy * (c * dp[..., 0] - s * dp[..., 1]), axis=0)
+    out[1:, :, 1] = states[0, :, 1] + np.cumsum(sxy * (s * dp[..., 0] + c * dp[..., 1]), axis=0)
+    out[:, :, 2] = phi0 + sphi * turn
+    c, s = np.cos(err), np.sin(err)
+    out[:, :, 3] = sxy * (c * states[:, :, 3] - s * states[:, :, 4])
+    out[:, :, 4] = sxy * (s * states[:, :, 3] + c * states[:, :, 4])
+    out[:, :, 5] = sphi * states[:, :, 5]
+    return out
+
+
+def true_start(logged: np.ndarray, scale_xy: Any, scale_phi: Any) -> np.ndarray:
+    """The true state a rollout starts from, given the logged one(s) ``(..., 6)``: the
+    logged pose (the plant does not depend on where it is or which way it faces, so the
+    true pose may be taken as the logged one) and the logged velocities divided by the
+    odometry's scales (:func:`odometry`'s inverse at its start)."""
+    sxy = np.asarray(scale_xy, dtype=np.float64)
+    sphi = np.asarray(scale_phi, dtype=np.float64)
+    div = np.stack([np.ones_like(sxy), np.ones_like(sxy), np.ones_like(sxy), sxy, sxy, sphi], axis=-1)
+    # a division by 1.0 is exact: with exact odometry the start is the logged state, bit for bit
+    return logged / div  # type: ignore[no-any-return]
+
+
+def exact_odometry(scale_xy: Any, scale_phi: Any) -> bool:
+    """Whether every given odometry scale is exactly 1 (:func:`odometry` would be the identity)."""
+    return bool(np.all(np.asarray(scale_xy) == 1.0) and np.all(np.asarray(scale_phi) == 1.0))
 
 
 @dataclass(frozen=True)
@@ -230,10 +288,10 @@ class Rollouts:
         self.steps = int(np.ceil(self.span.max() / knowns.dt)) + 1
         self._base = scenario_of(INITIAL, knowns, command=self.command, duration=self.steps * knowns.dt).to_dict()
 
-    def _dicts(self, values: np.ndarray, win: np.ndarray) -> List[Dict[str, Any]]:
+    def _dicts(self, values: np.ndarray, x0: np.ndarray) -> List[Dict[str, Any]]:
         out = []
         names = PARAMETERS
-        for row, w in zip(values, win):
+        for row, start in zip(values, x0):
             v = dict(zip(names, row))
             d = copy.copy(self._base)
             d["params"] = {**d["params"], "mb": v["mb"], "Ib": v["Ib"]}
@@ -247,17 +305,20 @@ class Rollouts:
                                  "mu_roll_scale": list(mu_scale), "b_visc_scale": list(b_scale)}
             d["drive"] = {**d["drive"], "stall_torque": [v[f"stall_torque_{i}"] for i in range(1, 5)],
                           "no_load_speed": [v[f"no_load_speed_{i}"] for i in range(1, 5)]}
-            d["x0"] = self.x0[w].tolist()
+            d["x0"] = start.tolist()
             out.append(d)
         return out
 
     def run(self, values: np.ndarray, win: Optional[np.ndarray] = None) -> Tuple[np.ndarray, np.ndarray]:
         """Simulate robot ``j`` = window ``win[j]`` (default: every window once) under the
-        parameter row ``values[j]`` (``(R, len(PARAMETERS))``, or one row for all).
+        parameter row ``values[j]`` (``(R, len(PARAMETERS))``, or one row for all), from the
+        window's logged state mapped to the true one (:func:`true_start`).
 
         Returns:
             ``(states, failed)``: ``(steps + 1, R, 6)`` states on the grid ``t0 + k dt``
-            and ``(R,)`` True where a rollout diverged (its states are then NaN from there).
+            as the odometry logs them (:func:`odometry`; the plant's own when both scales
+            are 1) and ``(R,)`` True where a rollout diverged (its states are then NaN
+            from there).
         """
         win = np.arange(len(self.windows)) if win is None else np.asarray(win)
         vals = np.asarray(values, dtype=np.float64)
@@ -269,7 +330,10 @@ class Rollouts:
         for j, w in enumerate(win):
             wd = self.windows[int(w)]
             tau[:, j] = held_average(self.t0[w], self.steps, dt, delay[j], self.logs[wd.log].t, self.cmd[wd.log])
-        plant = _fmwr.BatchPlant(self._dicts(vals, win), [0] * len(win), None)
+        sxy = vals[:, PARAMETERS.index("odom_scale_xy")]
+        sphi = vals[:, PARAMETERS.index("odom_scale_phi")]
+        x0 = true_start(self.x0[win], sxy, sphi)
+        plant = _fmwr.BatchPlant(self._dicts(vals, x0), [0] * len(win), None)
         on = self._on_fraction(win, delay) if self.command == "voltage" and self.knowns.coast == "floating" else None
         if on is None or not ((on > 0.0) & (on < 1.0)).any():
             # every step of every rollout in one call into the core
@@ -282,6 +346,8 @@ class Rollouts:
         for j, k in fail_steps:
             failed[j] = True
             states[k + 1:, j] = np.nan
+        if not exact_odometry(sxy, sphi):
+            states = odometry(states, sxy, sphi)
         return states, failed
 
     def _on_fraction(self, win: np.ndarray, delay: np.ndarray) -> np.ndarray:
@@ -329,5 +395,6 @@ def vector(values: Mapping[str, float]) -> np.ndarray:
     return np.array([float(values[n]) for n in PARAMETERS])
 
 
-__all__ = ["DESCRIPTIONS", "INITIAL", "PARAMETERS", "TYPICAL", "Knowns", "Rollouts", "Window", "bounds",
-           "command_volts", "floating_switch_volts", "per_wheel", "scenario_of", "vector", "windows_of"]
+__all__ = ["DESCRIPTIONS", "HELD", "INITIAL", "PARAMETERS", "TYPICAL", "Knowns", "Rollouts", "Window", "bounds",
+           "command_volts", "exact_odometry", "floating_switch_volts", "odometry", "per_wheel", "scenario_of",
+           "true_start", "vector", "windows_of"]

@@ -12,7 +12,7 @@ import numpy as np
 from .. import _fmwr, conventions
 from ..params import RobotParams
 from .logs import DriveLog
-from .model import Knowns, floating_switch_volts, held_average, scenario_of
+from .model import HELD, Knowns, bounds, exact_odometry, floating_switch_volts, held_average, odometry, scenario_of
 
 #: The manoeuvres :func:`synthetic_logs` knows: body-frame direction ``(v_x, v_y, L φ̇)``.
 MANOEUVRES: Dict[str, Tuple[float, float, float]] = {
@@ -25,7 +25,7 @@ MANOEUVRES: Dict[str, Tuple[float, float, float]] = {
 
 #: The robot :func:`synthetic_logs` drives unless told otherwise (a 12 V, 12 kg robot
 #: whose motors differ by a few percent and whose wheels' friction differs by up to 2×,
-#: a COM off centre, rollers that lose).
+#: a COM off centre, rollers that lose), and its odometry (exact unless told otherwise).
 TRUTH: Dict[str, float] = {
     "mb": 12.0, "Ib": 0.5, "cx": 0.03, "cy": -0.02,
     "stall_torque_1": 2.0, "stall_torque_2": 2.1, "stall_torque_3": 1.9, "stall_torque_4": 2.05,
@@ -33,6 +33,7 @@ TRUTH: Dict[str, float] = {
     "b_visc_1": 0.003, "b_visc_2": 0.005, "b_visc_3": 0.004, "b_visc_4": 0.0045,
     "mu_roll_1": 0.012, "mu_roll_2": 0.02, "mu_roll_3": 0.015, "mu_roll_4": 0.025,
     "roller_visc": 1.5, "roller_mu": 0.01, "delay": 0.04,
+    **HELD,
 }
 
 # Duty levels over time of one manoeuvre: drive, coast, drive back at another level, coast.
@@ -59,7 +60,10 @@ def synthetic_logs(manoeuvres: Sequence[str] = tuple(MANOEUVRES), *, truth: Opti
     Each manoeuvre drives along its direction (:data:`MANOEUVRES`) at duty 0.6, coasts,
     drives back at duty 0.35 and coasts, over ``duration`` s; the motors see the duty
     ``truth["delay"]`` s late, times a battery voltage that sags with the load. The plant
-    is fmwr's (at ``dt``, with the roller losses and the coast mode of ``knowns``).
+    is fmwr's (at ``dt``, with the roller losses and the coast mode of ``knowns``). The
+    odometry logs the true motion through ``truth["odom_scale_xy"]`` and
+    ``truth["odom_scale_phi"]`` (:func:`fmwr.identify.model.odometry`, integrated at ``dt``;
+    default 1: exact).
 
     Args:
         rate: mean sampling rate, Hz; intervals vary by ``± jitter`` of the mean.
@@ -76,6 +80,12 @@ def synthetic_logs(manoeuvres: Sequence[str] = tuple(MANOEUVRES), *, truth: Opti
         raise ValueError(f"unknown manoeuvre(s) {unknown}; valid: {', '.join(MANOEUVRES)}")
     truth = dict(TRUTH, **(truth or {}))
     kn = knowns or Knowns()
+    for name in HELD:
+        lo, hi = bounds(kn.params)[name]
+        value = truth[name]
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+                or not lo <= value <= hi:
+            raise ValueError(f"truth[{name!r}] must be a number in [{lo}, {hi}] (got {value!r})")
     rng = np.random.default_rng(seed)
     steps = round(duration / dt)
     scale = duration / _KNOTS_T[-1]
@@ -120,6 +130,8 @@ def synthetic_logs(manoeuvres: Sequence[str] = tuple(MANOEUVRES), *, truth: Opti
         if failures:
             raise ValueError(f"the synthetic robot diverged: {failures[0][2]}")
         states[k + 1] = x
+    if not exact_odometry(truth["odom_scale_xy"], truth["odom_scale_phi"]):
+        states = odometry(states, truth["odom_scale_xy"], truth["odom_scale_phi"])
     grid = np.arange(steps + 1) * dt
     logs = []
     for j, name in enumerate(manoeuvres):
