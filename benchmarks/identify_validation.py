@@ -3,7 +3,8 @@ sideways and spin; predict diagonal and combined 0.5 s and 1 s ahead from logged
 and open loop over each whole log, beside the kinematic and first-order-lag baselines.
 Twice: on logs made by fmwr's own plant, and on logs of a robot fmwr does not model
 (benchmarks/foreign_robot.py: slip, load transfer, a current limit, a deadband, rotor
-inertia, odometry scale errors).
+inertia, odometry scale errors), there with the odometry's scales fitted (decision 104)
+and held at 1.
 
     python benchmarks/identify_validation.py --out docs/figures
 
@@ -17,7 +18,7 @@ import argparse
 import sys
 import time
 from pathlib import Path
-from typing import Sequence
+from typing import Mapping, Optional, Sequence
 
 import matplotlib
 
@@ -37,11 +38,15 @@ from fmwr.identify import (
     validation_table,
 )
 from fmwr.identify.baselines import KinematicBaseline, LagBaseline
-from fmwr.identify.model import windows_of
+from fmwr.identify.model import HELD, windows_of
 from fmwr.identify.validate import horizon_windows
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from foreign_robot import FOREIGN, foreign_logs
+
+#: With both odometry scales free only their ratio is determined (decision 105): a prior of
+#: 5 % on each, what a team knows of uncalibrated odometry, picks the point on that line.
+ODOMETRY_PRIOR = {n: (1.0, 0.05) for n in HELD}
 
 
 def main() -> None:
@@ -64,19 +69,49 @@ def main() -> None:
     # the plain model: a DC motor per wheel and the rigid body, no roller losses
     plain = identify(train, fixed={"mb": TRUTH["mb"], "roller_visc": 0.0, "roller_mu": 0.0})
     print(f"\nplain model (no roller losses): RMS normalised residual {plain.rms:.3g} (full model {fit.rms:.3g})")
-    rows = compare_models(fit, train, test, others={"physics without roller losses": plain})
+    # the odometry's scales fitted on exact odometry: they should come out 1 and cost nothing
+    free = tuple(HELD)
+    odo = identify(train, fixed={"mb": TRUTH["mb"]}, free=free, priors=ODOMETRY_PRIOR)
+    ratio, ratio_sd = odo.odometry_ratio or (float("nan"), float("nan"))
+    print("\nodometry scales fitted on exact odometry (5 % priors): "
+          + ", ".join(f"{n} {odo.values[n]:.4f} ± {odo.std[n]:.2g}" for n in free) + f"; ratio {ratio:.4f} ± {ratio_sd:.2g}")
+    print(odo.report().splitlines()[0])
+    one = identify(train, fixed={"mb": TRUTH["mb"], "odom_scale_phi": 1.0}, free=("odom_scale_xy",))
+    print(f"odom_scale_xy fitted on exact odometry, the heading's known: {one.values['odom_scale_xy']:.4f} "
+          f"± {one.std['odom_scale_xy']:.2g}")
+    rows = compare_models(fit, train, test, others={"physics without roller losses": plain,
+                                                    "physics, odometry scales fitted": odo})
     print()
     print(validation_table(rows))
+    # known scale errors put into fmwr's own logs: what the fit recovers, one scale known
+    wrong = {"odom_scale_xy": 1.03, "odom_scale_phi": 0.98}
+    s_train = synthetic_logs(("straight", "sideways", "spin"), seed=args.seed, truth=wrong)
+    for known in free:
+        other = next(n for n in free if n != known)
+        rec = identify(s_train, fixed={"mb": TRUTH["mb"], known: wrong[known]}, free=(other,))
+        print(f"synthetic odometry {wrong}, {known} known: {other} {rec.values[other]:.4f} ± {rec.std[other]:.2g}, "
+              f"Ib {rec.values['Ib']:.4f}, stall_torque_1 {rec.values['stall_torque_1']:.4f}")
     # Beyond fmwr's model class: the same fit and baselines on a robot fmwr does not model
     t = time.perf_counter()
     f_train = foreign_logs(("straight", "sideways", "spin"), seed=args.seed)
     f_test = foreign_logs(("diagonal", "combined"), seed=args.seed + 1)
     print(f"\nforeign robot's logs: {time.perf_counter() - t:.1f} s wall")
-    f_fit = identify(f_train, fixed={"mb": FOREIGN["mb"]})
+    f_held = identify(f_train, fixed={"mb": FOREIGN["mb"]})
+    f_fit = identify(f_train, fixed={"mb": FOREIGN["mb"]}, free=free, priors=ODOMETRY_PRIOR)
     print(f_fit.report())
-    f_rows = compare_models(f_fit, f_train, f_test)
+    f_bare = identify(f_train, fixed={"mb": FOREIGN["mb"]}, free=free)
+    ratio, ratio_sd = f_bare.odometry_ratio or (float("nan"), float("nan"))
+    print("\nwithout the priors: " + ", ".join(f"{n} {f_bare.values[n]:.4f}" for n in free)
+          + f"; ratio {ratio:.4f} ± {ratio_sd:.2g}")
+    f_rows = compare_models(f_fit, f_train, f_test, others={"physics, odometry held at 1": f_held,
+                                                            "physics, scales fitted without priors": f_bare})
     print()
     print(validation_table(f_rows))
+    # the absolute scale needs one more known: the motors' datasheet no-load speed
+    ds = identify(f_train, fixed={"mb": FOREIGN["mb"], "no_load_speed": FOREIGN["no_load_speed"]}, free=free)
+    print(f"\nforeign robot, no-load speeds known ({FOREIGN['no_load_speed']} rad/s): "
+          + ", ".join(f"{n} {ds.values[n]:.4f} ± {ds.std[n]:.2g}" for n in free)
+          + f" (truth {FOREIGN['odom_scale']}, {FOREIGN['gyro_scale']})")
     if args.attribute:
         # which of the foreign robot's effects costs the fit its margin: take each away in turn
         for label, change in (("exact odometry", {"odom_scale": 1.0, "gyro_scale": 1.0}),
@@ -84,19 +119,22 @@ def main() -> None:
                               ("no current limit, no deadband", {"torque_limit": 1e9, "deadband": 0.0})):
             tr = foreign_logs(("straight", "sideways", "spin"), seed=args.seed, truth=change)
             te = foreign_logs(("diagonal", "combined"), seed=args.seed + 1, truth=change)
-            rows = compare_models(identify(tr, fixed={"mb": FOREIGN["mb"]}), tr, te, horizons=(1.0,))
+            rows = compare_models(identify(tr, fixed={"mb": FOREIGN["mb"]}, free=free, priors=ODOMETRY_PRIOR), tr, te,
+                                  horizons=(1.0,))
             print(f"\nforeign robot with {label}:")
             print(validation_table([r for r in rows if r["model"] != "kinematic"]))
     if args.out:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         figure(fit, train, test, out / "identify_validation.png")
-        figure(f_fit, f_train, f_test, out / "identify_foreign.png")
+        figure(f_fit, f_train, f_test, out / "identify_foreign.png", others={"physics, odometry held at 1": f_held})
 
 
-def figure(fit: Identification, train: Sequence[DriveLog], test: Sequence[DriveLog], path: Path) -> None:
+def figure(fit: Identification, train: Sequence[DriveLog], test: Sequence[DriveLog], path: Path,
+           others: Optional[Mapping[str, Identification]] = None) -> None:
     """Logged against predicted (open loop) paths and speeds of the held-out logs."""
     models = {"physics (fmwr)": PhysicsPredictor(fit),
+              **{name: PhysicsPredictor(f) for name, f in (others or {}).items()},
               "first-order lag": LagBaseline(train, fit.knowns, windows_of(train, 1.0, 0.5)),
               "kinematic": KinematicBaseline(train, fit.knowns)}
     fig, axes = plt.subplots(2, len(test), figsize=(5.5 * len(test), 8.5))
@@ -106,7 +144,7 @@ def figure(fit: Identification, train: Sequence[DriveLog], test: Sequence[DriveL
         ax, av = axes[0, j], axes[1, j]
         ax.plot(log.pose[:, 0], log.pose[:, 1], "k.", ms=4, label="logged")
         av.plot(log.t, np.hypot(tw[:, 0], tw[:, 1]), "k.", ms=4, label="logged speed")
-        for (name, m), style in zip(models.items(), ("C0-", "C1--", "C2:")):
+        for (name, m), style in zip(models.items(), ("C0-", "C3-.", "C1--", "C2:") if others else ("C0-", "C1--", "C2:")):
             p = np.vstack([log.pose[:1], m.predict([log], w)[0]])
             ax.plot(p[:, 0], p[:, 1], style, label=f"{name}, open loop")
             v = np.gradient(p[:, :2], log.t, axis=0)

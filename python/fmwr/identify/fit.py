@@ -86,6 +86,9 @@ class Identification:
     damping: Dict[int, Tuple[float, float]] = field(default_factory=dict)
     """Per wheel (1–4) whose no-load speed or viscous friction is not determined on its own:
     the sum ``stall_torque_i/no_load_speed_i + b_visc_i`` (N·m·s/rad) and its std."""
+    odometry_ratio: Optional[Tuple[float, float]] = None
+    """With both odometry scales fitted: ``odom_scale_xy/odom_scale_phi`` (what the logs
+    determine of them against the known geometry, decision 104) and its std."""
     held: Tuple[str, ...] = ()
     """The parameters of ``fixed`` held at their default because nobody named them
     (:data:`fmwr.identify.model.HELD`: the odometry exact)."""
@@ -125,24 +128,32 @@ class Identification:
             status = "determined" if sd < DETERMINED_BELOW * abs(d) else "NOT determined either"
             lines.append(f"damping of wheel {i}: stall_torque_{i}/no_load_speed_{i} + b_visc_{i} = {d:.5g} ± {sd:.2g} "
                          f"N·m·s/rad ({status})")
+        if self.odometry_ratio is not None:
+            q, sq = self.odometry_ratio
+            status = "determined" if sq < DETERMINED_BELOW * TYPICAL["odom_scale_xy"] else "NOT determined either"
+            lines.append(f"odometry's distance per turn: odom_scale_xy/odom_scale_phi = {q:.5g} ± {sq:.2g} ({status})")
         if self.unidentified:
             lines.append("not identifiable from these logs (combinations the Jacobian does not see):")
             lines += [f"  {u}" for u in self.unidentified]
         return "\n".join(lines)
 
 
+#: Why the odometry's two scales are not determined each (decision 105): the logs see speeds
+#: only through the odometry, and no wheel speed is logged.
+ODOMETRY_NOTE = ("the odometry's scales, the motors' speeds and torques and the Coulomb friction scale together: "
+                 "only the ratio odom_scale_xy/odom_scale_phi (against the known a + b) and the motors in logged units "
+                 "are determined; fix odom_scale_phi (a calibrated gyro), odom_scale_xy (a measured distance) or the "
+                 "no_load_speed_i (the datasheet's speed at the wheel), or give both scales priors")
+
+
 def _combination(v: np.ndarray, names: Sequence[str]) -> str:
     """A null direction of the normalised Jacobian in words: its main terms, and what it means
-    when it is one of the two degeneracies of this model."""
+    when it is one of the degeneracies of this model."""
     big = [i for i in np.argsort(-np.abs(v)) if abs(v[i]) > 0.05][:8]
     text = " ".join(f"{v[i]:+.2f}·{names[i]}" for i in big)
     involved = {names[i] for i in big}
     if involved & set(HELD):
-        # decision 104: the logs see speeds only through the odometry, and no wheel speed is logged
-        return text + ("  (the odometry's scales and the motors' speeds and torques scale together: only the "
-                       "ratio odom_scale_xy/odom_scale_phi (against the known a + b) and the motors in logged units "
-                       "are determined; fix odom_scale_phi (a calibrated gyro), odom_scale_xy (a measured distance) "
-                       "or the no_load_speed_i (the datasheet's speed at the wheel))")
+        return text + "  (" + ODOMETRY_NOTE + ")"
     viscous = {f"b_visc_{i}" for i in range(1, 5)}
     scale_like = {"mb", "Ib", "roller_visc"} | viscous | {f"stall_torque_{i}" for i in range(1, 5)}
     if "mb" in involved and len(involved & scale_like) >= 3:
@@ -345,6 +356,9 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
         for j in range(i + 1, P):
             if abs(corr[i, j]) > 0.95:
                 correlations[(n, free[j])] = float(corr[i, j])
+    if (all(n in free and not determined[n] for n in HELD) and not any(n in u for u in unident for n in HELD)):
+        # the trade is there even where the Coulomb friction's smoothing keeps it off the rank test
+        unident.append(", ".join(HELD) + ": " + ODOMETRY_NOTE)
     for n in free:
         if not determined[n] and not any(n in u for u in unident) and n not in traded:
             partners = [b if a == n else a for (a, b), c in correlations.items() if n in (a, b)]
@@ -353,7 +367,8 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
                           determined=determined, unidentified=unident, singular_values=S, knowns=kn,
                           cost=float(res.cost), rms=float(np.sqrt(np.mean(r**2))), nfev=int(res.nfev),
                           windows=n_w, command=ro.command, correlations=correlations,
-                          damping=_wheel_damping(values, free, scale, cov, determined), held=held)
+                          damping=_wheel_damping(values, free, scale, cov, determined),
+                          odometry_ratio=_odometry_ratio(values, free, scale, cov), held=held)
 
 
 #: Names that stand for one parameter per wheel (``name_1`` … ``name_4``).
@@ -389,6 +404,18 @@ def _wheel_damping(values: Mapping[str, float], free: Sequence[str], scale: np.n
                 grad[free.index(n)] = d * scale[free.index(n)]
         out[i] = (values[ts] / values[w0] + values[b], float(np.sqrt(max(grad @ cov @ grad, 0.0))))
     return out
+
+
+def _odometry_ratio(values: Mapping[str, float], free: Sequence[str], scale: np.ndarray,
+                    cov: np.ndarray) -> Optional[Tuple[float, float]]:
+    """With both odometry scales free, their ratio and its std (as :func:`_wheel_damping`)."""
+    xy, phi = "odom_scale_xy", "odom_scale_phi"
+    if xy not in free or phi not in free:
+        return None
+    grad = np.zeros(len(free))
+    grad[free.index(xy)] = scale[free.index(xy)] / values[phi]
+    grad[free.index(phi)] = -values[xy] / values[phi] ** 2 * scale[free.index(phi)]
+    return values[xy] / values[phi], float(np.sqrt(max(grad @ cov @ grad, 0.0)))
 
 
 __all__ = ["DETERMINED_BELOW", "RANK_TOLERANCE", "Identification", "identify"]

@@ -12,7 +12,10 @@ from .fit import Identification
 
 def robot_toml(fit: Identification, controller: str = "rise_lqr", **changes: Any) -> str:
     """A study (see :mod:`fmwr.io`) of the identified plant under ``controller``, with the
-    fit's report as a leading comment; ``changes`` set scenario fields (e.g. ``duration``)."""
+    fit's report as a leading comment; ``changes`` set scenario fields (e.g. ``duration``).
+
+    The odometry's scales are in the comment only: they describe the robot's sensor, not the
+    robot the simulator drives, whose state is the true one (decision 105)."""
     text = study_to_toml(fit.scenario(**changes), controller)
     head = "".join(f"# {line}\n" for line in ["fmwr identify: the robot fitted to drive logs", *fit.report().splitlines()])
     return head + "#\n" + text
