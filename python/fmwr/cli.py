@@ -428,7 +428,8 @@ def cmd_identify(args: argparse.Namespace) -> int:
     except TypeError:
         raise CLIError(f"--geometry: unknown field(s) among {sorted(geometry)}; valid: a, b, r, mw, Iw, g") from None
     knowns = Knowns(params=params, voltage=args.voltage, coast=args.coast)
-    fit = identify(logs, knowns=knowns, fixed=fixed, window=args.window, max_nfev=args.max_nfev)
+    free = [n.strip() for n in (args.free or "").split(",") if n.strip()]
+    fit = identify(logs, knowns=knowns, fixed=fixed, free=free, window=args.window, max_nfev=args.max_nfev)
     print(fit.report())
     if args.out:
         p = save_robot(args.out, fit, controller=args.controller)
@@ -566,6 +567,9 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("--coast", default="shorted", choices=("shorted", "floating", "braking"),
                    help="what the motors do at zero command (default shorted)")
     i.add_argument("--fix", default=None, metavar="NAME=VALUE,...", help="known values, e.g. mb=12.3 (a weighed mass)")
+    i.add_argument("--free", default=None, metavar="NAME,...",
+                   help="fit parameters that are held by default: odom_scale_xy, odom_scale_phi (the odometry's "
+                        "distance and heading scales, held at 1)")
     i.add_argument("--geometry", default=None, metavar="NAME=VALUE,...",
                    help="robot geometry and wheels: a, b, r, mw, Iw (default: the paper's robot)")
     i.add_argument("--window", type=float, default=1.0, help="fit window length, s (default 1)")

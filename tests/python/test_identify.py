@@ -3,6 +3,7 @@ within stated tolerances, identifiability reported), validation against the base
 the robot as TOML and the command line."""
 from __future__ import annotations
 
+import re
 import warnings
 
 import numpy as np
@@ -212,11 +213,14 @@ def test_cli_identify(tmp_path, train, capsys):
     spec = ",".join(f"{k}={v}" for k, v in cols.items() if k != "wheels")
     out = tmp_path / "robot.toml"
     rc = main(["identify", *paths, "--columns", spec, "--wheels", ",".join(cols["wheels"]),
-               "--units", "length=mm,angle=deg,time=ms", "--fix", "mb=12", "--max-nfev", "3",
+               "--units", "length=mm,angle=deg,time=ms", "--fix", "mb=12", "--max-nfev", "3", "--free", "odom_scale_xy",
                "--window", "1.0", "--out", str(out)])
     text = capsys.readouterr().out
     assert rc == 0, text
     assert "stall_torque_1" in text and "fixed" in text
+    # the freed scale is fitted, the other held
+    assert re.search(r"odom_scale_phi +1 +held", text) and not re.search(r"odom_scale_xy +[0-9.]+ +held", text)
+    assert re.search(r"odom_scale_xy +[0-9.]+ +[0-9.e+-]+ ", text)
     scn, _, _ = fmwr.load_study(out)
     assert scn.params.mb == 12.0
     # a bad column is a usage error naming it
