@@ -186,13 +186,15 @@ def test_implausible_logs_warn(train):
 def test_fit_arguments_are_checked(train):
     with pytest.raises(ValueError, match="unknown parameter"):
         fmwr.identify(train, fixed={"mass": 12.0})
-    with pytest.raises(ValueError, match=r"fixed\['mb'\] must be in"):
+    with pytest.raises(ValueError, match=r"fixed\['mb'\] must be a number in"):
         fmwr.identify(train, fixed={"mb": -1.0})
     # a per-wheel name without its number is all four wheels; a numbered one keeps its own
-    with pytest.raises(ValueError, match=r"fixed\['b_visc_1'\] must be in"):
+    with pytest.raises(ValueError, match=r"fixed\['b_visc_1'\] must be a number in"):
         fmwr.identify(train, fixed={"b_visc": -1.0})
     fit = fmwr.identify(train[:1], fixed={"b_visc_2": 0.006, "b_visc": 0.004}, stride=2.0, max_nfev=1)
-    assert fit.fixed == {"b_visc_1": 0.004, "b_visc_2": 0.006, "b_visc_3": 0.004, "b_visc_4": 0.004}
+    # (and the odometry's scales, held at 1 unless freed)
+    assert fit.fixed == {"b_visc_1": 0.004, "b_visc_2": 0.006, "b_visc_3": 0.004, "b_visc_4": 0.004,
+                         **fmwr.identify.model.HELD}
     for kw, words in (({"stride": 0.0}, "stride"), ({"window": -1.0}, "window"), ({"loss": "l3"}, "loss"),
                       ({"max_nfev": 0}, "max_nfev"), ({"noise": (0.1, 0.1, 0.1)}, "noise")):
         with pytest.raises(ValueError, match=words):
