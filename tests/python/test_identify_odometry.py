@@ -133,7 +133,7 @@ def test_a_known_distance_scale_lets_the_fit_find_the_heading_scale(wrong_logs):
 
 def test_both_scales_free_determine_only_their_ratio(wrong_logs):
     fit = _fit(wrong_logs, tuple(HELD), max_nfev=15)
-    # the scales and the motors' speeds and torques scale together: the report says so
+    # the scales trade with the motors' torques and speeds and the Coulomb friction: the report says so
     assert any("odometry's scales, the motors' speeds and torques" in u for u in fit.unidentified), fit.unidentified
     assert not fit.determined["odom_scale_xy"] and not fit.determined["odom_scale_phi"]
     ratio, sd = fit.odometry_ratio
@@ -141,7 +141,7 @@ def test_both_scales_free_determine_only_their_ratio(wrong_logs):
     assert "odom_scale_xy/odom_scale_phi" in fit.report()
 
 
-def test_exact_odometry_gives_scales_of_one(fit_xy):
+def test_exact_odometry_gives_scales_of_one():
     logs = synthetic_logs(("straight", "sideways", "spin"), seed=0, duration=4.0)
     fit = _fit(logs, ("odom_scale_xy",), odom_scale_phi=1.0)
     assert abs(fit.values["odom_scale_xy"] - 1.0) < SCALE_ABS and fit.determined["odom_scale_xy"]
