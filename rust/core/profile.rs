@@ -6,13 +6,13 @@ use crate::math::{angle, at, wide, Real};
 use crate::error::{finite, Error};
 use crate::math::{abs, sincos};
 
-/// Most sinusoidal terms a [`Signal::Sines`] holds.
+/// Most sinusoidal terms a [`Signal`] holds.
 pub const MAX_TERMS: usize = 8;
 
 crate::named_enum! {
     /// The kinds of profile, as the user names them.
     pub enum ProfileKind {
-        /// a constant (a [`Signal::Sines`] without terms)
+        /// a constant (sinusoids without terms)
         Constant = "constant",
         /// a sum of sinusoids
         Sinusoids = "sinusoids",
@@ -32,16 +32,35 @@ pub struct Sine {
     pub phase: Real,
 }
 
-/// A scalar signal `s(t)` with `ṡ`, `s̈`.
+/// A scalar signal `s(t)` with `ṡ`, `s̈`: a constant, a sum of sinusoids, or samples.
+///
+/// Built only by the validated constructors ([`Signal::constant`], [`Signal::sines`],
+/// [`Signal::samples`]); its shape is private, so no signal reaches the plant or the
+/// controller with more terms than it holds or with unsorted samples (decision 106):
+///
+/// ```
+/// use fmwr_core::profile::Signal;
+/// assert!(Signal::samples("com_x", &[1.0, 0.0], &[0.0, 0.0]).is_err());
+/// assert!(Signal::samples("com_x", &[0.0, 1.0], &[0.0, 0.5]).is_ok());
+/// ```
+///
+/// and there is no other way to make one:
+///
+/// ```compile_fail,E0599
+/// let s = fmwr_core::profile::Signal::Samples { t: &[1.0, 0.0], v: &[0.0, 0.0] };
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Signal<'a> {
+pub struct Signal<'a>(Shape<'a>);
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Shape<'a> {
     /// `offset + Σ amp sin(ω t + phase)`.
     Sines {
         /// constant part
         offset: Real,
         /// the terms; only the first `n` are used
         terms: [Sine; MAX_TERMS],
-        /// number of terms in use
+        /// number of terms in use, at most [`MAX_TERMS`]
         n: usize,
     },
     /// Samples `v` at increasing times `t`, joined by a C¹ cubic (Catmull–Rom)
@@ -68,15 +87,28 @@ pub struct Value3 {
 impl<'a> Signal<'a> {
     /// A constant.
     pub const fn constant(v: Real) -> Self {
-        Signal::Sines {
-            offset: v,
-            terms: [Sine {
-                amp: 0.0,
-                omega: 0.0,
-                phase: 0.0,
-            }; MAX_TERMS],
-            n: 0,
+        Self::from_terms(v, &[])
+    }
+
+    /// `offset + Σ terms` in a constant expression, for the core's built-in profiles: a
+    /// list longer than [`MAX_TERMS`] fails the build (the index is out of bounds in const
+    /// evaluation), and the values are the core's own, so they need no other check.
+    pub(crate) const fn from_terms(offset: Real, first: &[Sine]) -> Self {
+        let mut terms = [Sine {
+            amp: 0.0,
+            omega: 0.0,
+            phase: 0.0,
+        }; MAX_TERMS];
+        let mut i = 0;
+        while i < first.len() {
+            terms[i] = first[i];
+            i += 1;
         }
+        Signal(Shape::Sines {
+            offset,
+            terms,
+            n: first.len(),
+        })
     }
 
     /// `offset + Σ terms` (at most [`MAX_TERMS`]; extra terms are an error).
@@ -96,11 +128,11 @@ impl<'a> Signal<'a> {
             finite(name, s.phase)?;
             *slot = *s;
         }
-        Ok(Signal::Sines {
+        Ok(Signal(Shape::Sines {
             offset,
             terms: arr,
             n: terms.len(),
-        })
+        }))
     }
 
     /// Samples on a time grid (validated: ≥ 2 points, increasing, finite, equal lengths).
@@ -129,33 +161,55 @@ impl<'a> Signal<'a> {
         for &x in v {
             finite(name, x)?;
         }
-        Ok(Signal::Samples { t, v })
+        Ok(Signal(Shape::Samples { t, v }))
     }
 
-    /// Its kind: a [`Signal::Sines`] without terms is a constant.
+    /// Samples that were validated when their owner was made (the stepping API's owned
+    /// scenario copies a validated signal's samples and lends them back).
+    pub(crate) fn validated_samples(t: &'a [Real], v: &'a [Real]) -> Self {
+        Signal(Shape::Samples { t, v })
+    }
+
+    /// Its kind: sinusoids without terms are a constant.
     pub fn kind(&self) -> ProfileKind {
-        match self {
-            Signal::Sines { n: 0, .. } => ProfileKind::Constant,
-            Signal::Sines { .. } => ProfileKind::Sinusoids,
-            Signal::Samples { .. } => ProfileKind::Samples,
+        match self.0 {
+            Shape::Sines { n: 0, .. } => ProfileKind::Constant,
+            Shape::Sines { .. } => ProfileKind::Sinusoids,
+            Shape::Samples { .. } => ProfileKind::Samples,
+        }
+    }
+
+    /// The constant part of a constant or of sinusoids (`None` for samples).
+    pub fn offset(&self) -> Option<Real> {
+        match self.0 {
+            Shape::Sines { offset, .. } => Some(offset),
+            Shape::Samples { .. } => None,
+        }
+    }
+
+    /// The sample times and values (`None` for a constant or sinusoids).
+    pub fn sampled(&self) -> Option<(&'a [Real], &'a [Real])> {
+        match self.0 {
+            Shape::Sines { .. } => None,
+            Shape::Samples { t, v } => Some((t, v)),
         }
     }
 
     /// The sinusoidal terms in use (empty for samples).
     pub fn terms(&self) -> &[Sine] {
-        match self {
-            Signal::Sines { terms, n, .. } => &terms[..*n],
-            Signal::Samples { .. } => &[],
+        match &self.0 {
+            Shape::Sines { terms, n, .. } => &terms[..*n],
+            Shape::Samples { .. } => &[],
         }
     }
 
     /// An upper bound of `|s(t)|` over all t (exact for constants).
     pub fn bound(&self) -> Real {
-        match self {
-            Signal::Sines { offset, terms, n } => {
+        match &self.0 {
+            Shape::Sines { offset, terms, n } => {
                 abs(*offset) + terms[..*n].iter().map(|s| abs(s.amp)).sum::<Real>()
             }
-            Signal::Samples { v, .. } => v
+            Shape::Samples { v, .. } => v
                 .iter()
                 .fold(0.0, |m, x| if abs(*x) > m { abs(*x) } else { m }),
         }
@@ -163,11 +217,11 @@ impl<'a> Signal<'a> {
 
     /// A lower bound of `s(t)` over all t (exact for constants).
     pub fn lower_bound(&self) -> Real {
-        match self {
-            Signal::Sines { offset, terms, n } => {
+        match &self.0 {
+            Shape::Sines { offset, terms, n } => {
                 *offset - terms[..*n].iter().map(|s| abs(s.amp)).sum::<Real>()
             }
-            Signal::Samples { v, .. } => v
+            Shape::Samples { v, .. } => v
                 .iter()
                 .fold(Real::INFINITY, |m, x| if *x < m { *x } else { m }),
         }
@@ -175,8 +229,8 @@ impl<'a> Signal<'a> {
 
     /// `s(t)`, `ṡ(t)`, `s̈(t)`.
     pub fn eval(&self, time: f64) -> Value3 {
-        match self {
-            Signal::Sines { offset, terms, n } => {
+        match &self.0 {
+            Shape::Sines { offset, terms, n } => {
                 let mut out = Value3 {
                     v: *offset,
                     d: 0.0,
@@ -190,7 +244,7 @@ impl<'a> Signal<'a> {
                 }
                 out
             }
-            Signal::Samples { t, v } => catmull_rom(t, v, time),
+            Shape::Samples { t, v } => catmull_rom(t, v, time),
         }
     }
 }
@@ -310,7 +364,7 @@ impl Grid {
     /// Start at `t = 0` with spacing `h`, for `signal`.
     pub fn new(signal: &Signal<'_>, h: Real) -> Self {
         let mut rotation = [(0.0, 1.0); MAX_TERMS];
-        if let Signal::Sines { terms, n, .. } = signal {
+        if let Shape::Sines { terms, n, .. } = &signal.0 {
             for (r, s) in rotation.iter_mut().zip(&terms[..*n]) {
                 *r = sincos(s.omega * h);
             }
@@ -329,7 +383,7 @@ impl Grid {
     pub fn next_value(&mut self, signal: &Signal<'_>) -> Value3 {
         let j = self.j;
         self.j += 1;
-        let Signal::Sines { offset, terms, n } = signal else {
+        let Shape::Sines { offset, terms, n } = &signal.0 else {
             return signal.eval(j as f64 * wide(self.h));
         };
         let time = j as f64 * wide(self.h);

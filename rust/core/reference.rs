@@ -42,7 +42,7 @@ impl Heading {
         match self {
             Heading::Tangent => Ok(()),
             Heading::Fixed(h) => finite("reference.heading", *h),
-            Heading::Profile(Signal::Samples { .. }) => Err(Error::NotApplicable {
+            Heading::Profile(s) if s.sampled().is_some() => Err(Error::NotApplicable {
                 name: "reference.heading (samples)",
                 applies: "sampled references (fmwr.Trajectory); give a constant or sinusoids here",
             }),

@@ -881,7 +881,7 @@ pub mod presets {
     use crate::math::consts::FRAC_PI_2;
     use crate::math::Real;
     use crate::plant::PlantConfig;
-    use crate::profile::{Signal, Sine, MAX_TERMS};
+    use crate::profile::{Signal, Sine};
     use crate::reference::Reference;
     use crate::sensor::Sensor;
     use crate::wheel_ground::WheelGround;
@@ -902,21 +902,7 @@ pub mod presets {
         }
     }
     const fn sines(offset: Real, first: &[Sine]) -> Signal<'static> {
-        let mut terms = [Sine {
-            amp: 0.0,
-            omega: 0.0,
-            phase: 0.0,
-        }; MAX_TERMS];
-        let mut i = 0;
-        while i < first.len() {
-            terms[i] = first[i];
-            i += 1;
-        }
-        Signal::Sines {
-            offset,
-            terms,
-            n: first.len(),
-        }
+        Signal::from_terms(offset, first)
     }
 
     /// Initial state of eq. (54).

@@ -63,11 +63,9 @@ pub enum OwnedSignal {
 impl OwnedSignal {
     /// A copy of `s`.
     pub fn new(s: &Signal<'_>) -> Self {
-        match *s {
-            Signal::Sines { offset, terms, n } => {
-                OwnedSignal::Sines(Signal::Sines { offset, terms, n })
-            }
-            Signal::Samples { t, v } => OwnedSignal::Samples(t.to_vec(), v.to_vec()),
+        match s.sampled() {
+            None => OwnedSignal::Sines(Signal::from_terms(s.offset().unwrap_or(0.0), s.terms())),
+            Some((t, v)) => OwnedSignal::Samples(t.to_vec(), v.to_vec()),
         }
     }
 
@@ -76,7 +74,7 @@ impl OwnedSignal {
     fn lend<'s>(&'s self, tmp: &'s mut Option<Signal<'s>>) -> &'s Signal<'s> {
         match self {
             OwnedSignal::Sines(s) => s,
-            OwnedSignal::Samples(t, v) => tmp.insert(Signal::Samples { t, v }),
+            OwnedSignal::Samples(t, v) => tmp.insert(Signal::validated_samples(t, v)),
         }
     }
 
@@ -84,7 +82,7 @@ impl OwnedSignal {
     pub fn as_signal(&self) -> Signal<'_> {
         match self {
             OwnedSignal::Sines(s) => *s,
-            OwnedSignal::Samples(t, v) => Signal::Samples { t, v },
+            OwnedSignal::Samples(t, v) => Signal::validated_samples(t, v),
         }
     }
 }

@@ -365,23 +365,19 @@ pub fn signal_dict<'py>(py: Python<'py>, s: &Signal<'_>) -> PyResult<Bound<'py, 
     let d = PyDict::new(py);
     let kind = s.kind();
     d.set_item("kind", kind.name())?;
-    match *s {
-        Signal::Sines { offset, .. } if kind == ProfileKind::Constant => {
-            d.set_item("value", offset)?
-        }
-        Signal::Sines { offset, .. } => {
-            d.set_item("offset", offset)?;
-            let terms: Vec<[f64; 3]> = s
-                .terms()
-                .iter()
-                .map(|t| [t.amp, t.omega, t.phase])
-                .collect();
-            d.set_item("terms", terms)?;
-        }
-        Signal::Samples { t, v } => {
-            d.set_item("t", t.to_vec())?;
-            d.set_item("v", v.to_vec())?;
-        }
+    if let Some((t, v)) = s.sampled() {
+        d.set_item("t", t.to_vec())?;
+        d.set_item("v", v.to_vec())?;
+    } else if kind == ProfileKind::Constant {
+        d.set_item("value", s.offset().unwrap_or_default())?;
+    } else {
+        d.set_item("offset", s.offset().unwrap_or_default())?;
+        let terms: Vec<[f64; 3]> = s
+            .terms()
+            .iter()
+            .map(|t| [t.amp, t.omega, t.phase])
+            .collect();
+        d.set_item("terms", terms)?;
     }
     Ok(d)
 }
