@@ -52,8 +52,8 @@ section "pytest"
 # pytest-xdist: one worker per core (the tests share no files and no ports).
 "$PY" -m pytest -q -n auto tests/python
 
-# The oldest Rust and Python the README promises: their claims agree, the workspace
-# builds and tests with that Rust, pytest passes on that Python (each skipped, saying so,
+# The oldest Rust and Python the README promises: their claims agree, every target of
+# the workspace compiles with that Rust, pytest passes on that Python (each skipped, saying so,
 # when the toolchain or interpreter cannot be had). See docs/versions.md.
 section "oldest supported Rust and Python (scripts/versions.sh)"
 PYTHON="$PY" bash scripts/versions.sh

@@ -2,8 +2,8 @@
 # Checks the oldest Rust and Python the project claims (docs/versions.md):
 #  1. the claims agree with each other and with what the locked dependencies need
 #     (scripts/versions.py: no build, no network);
-#  2. the workspace builds and the Rust tests pass with the oldest claimed Rust,
-#     installed by rustup if it is not there yet;
+#  2. the oldest claimed Rust, installed by rustup if it is not there yet, compiles every
+#     target of the workspace (libraries, the extension, tests, benches, examples);
 #  3. the pytest suite passes on the oldest claimed Python, when that interpreter is on
 #     PATH or under pyenv.
 # 2 and 3 say plainly that they are skipped when the toolchain or the interpreter cannot
@@ -24,7 +24,7 @@ last=$(tail -n 1 <<<"$claims")
 rust=$(sed -n 's/^rust=\([0-9.]*\) .*/\1/p' <<<"$last")
 python=$(sed -n 's/.* python=\([0-9.]*\)$/\1/p' <<<"$last")
 
-echo "== oldest Rust ($rust): cargo test and the bindings' build"
+echo "== oldest Rust ($rust): cargo check of every target"
 if ! command -v rustup >/dev/null 2>&1; then
     echo "skipped: no rustup on PATH to install Rust $rust"
 elif ! rustup run "$rust" rustc --version >/dev/null 2>&1 &&
@@ -32,16 +32,12 @@ elif ! rustup run "$rust" rustc --version >/dev/null 2>&1 &&
     echo "skipped: rustup could not install Rust $rust (no network?)"
 else
     rustup run "$rust" rustc --version
-    # A target dir of its own: another compiler's artefacts would invalidate the main cache.
-    # Thin LTO and one codegen unit only make the release build slower to compile (a
-    # quarter more CPU time here); whether this Rust accepts the code does not depend on them,
-    # nor on opt-level 3 (level 1 compiles in about half the time; the tests stay fast).
-    export CARGO_TARGET_DIR=target/msrv CARGO_PROFILE_RELEASE_LTO=false CARGO_PROFILE_RELEASE_CODEGEN_UNITS=16 \
-        CARGO_PROFILE_RELEASE_OPT_LEVEL=1
-    rustup run "$rust" cargo test --workspace --release --locked
-    # cargo test compiles the bindings only as a test harness; the extension itself is a cdylib.
-    rustup run "$rust" cargo build -p fmwr-py --release --locked
-    unset CARGO_TARGET_DIR CARGO_PROFILE_RELEASE_LTO CARGO_PROFILE_RELEASE_CODEGEN_UNITS CARGO_PROFILE_RELEASE_OPT_LEVEL
+    # Whether this Rust accepts the code is a question for the front end: `cargo check`
+    # answers it for every target without generating code (a full release build and test
+    # run here took ten minutes of a cold CI run for the same answer; the tests themselves
+    # run on the current Rust above). A target dir of its own: another compiler's
+    # artefacts would invalidate the main cache.
+    CARGO_TARGET_DIR=target/msrv rustup run "$rust" cargo check --workspace --all-targets --locked
 fi
 
 echo "== oldest Python ($python): pytest"
