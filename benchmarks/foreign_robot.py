@@ -196,6 +196,9 @@ def foreign_logs(manoeuvres: Sequence[str] = tuple(MANOEUVRES), *, truth: Option
     robot: duty 0.6, coast, duty −0.35, coast; 10 Hz ± 30 % samples, odometry with its scale
     errors and noise, a battery that sags with the load. The logs' format is fmwr's
     :class:`fmwr.identify.DriveLog` (inertial velocities, fmwr's wheel order and signs)."""
+    unknown = [name for name in (truth or {}) if name not in FOREIGN]
+    if unknown:
+        raise ValueError(f"unknown parameter(s) {unknown} in truth; valid: {', '.join(FOREIGN)}")
     k = dict(FOREIGN, **(truth or {}))
     robot = ForeignRobot(k)
     rng = np.random.default_rng(seed)

@@ -31,6 +31,7 @@ from fmwr.identify import (
     TRUTH,
     DriveLog,
     Identification,
+    Knowns,
     PhysicsPredictor,
     compare_models,
     identify,
@@ -38,7 +39,7 @@ from fmwr.identify import (
     validation_table,
 )
 from fmwr.identify.baselines import KinematicBaseline, LagBaseline
-from fmwr.identify.model import HELD, windows_of
+from fmwr.identify.model import HELD, load_share, windows_of
 from fmwr.identify.validate import horizon_windows
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -66,6 +67,10 @@ def main() -> None:
     for n in fit.free:
         v, s = fit.values[n], fit.std[n]
         print(f"| {n} | {TRUTH[n]:.4g} | {v:.4g} | {s:.2g} | {100 * (v - TRUTH[n]) / max(abs(TRUTH[n]), 1e-9):+.1f} % |")
+    share = load_share(TRUTH, Knowns())
+    for i, (d, sd) in fit.damping.items():
+        want = TRUTH[f"stall_torque_{i}"] / TRUTH[f"no_load_speed_{i}"] + TRUTH[f"b_visc_{i}"] * share[i - 1]
+        print(f"| damping of wheel {i} (`τs/ω0 + b·Ni/N̄`) | {want:.4f} | {d:.4f} | {sd:.2g} | {100 * (d - want) / want:+.1f} % |")
     # the plain model: a DC motor per wheel and the rigid body, no roller losses
     plain = identify(train, fixed={"mb": TRUTH["mb"], "roller_visc": 0.0, "roller_mu": 0.0})
     print(f"\nplain model (no roller losses): RMS normalised residual {plain.rms:.3g} (full model {fit.rms:.3g})")

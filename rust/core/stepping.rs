@@ -51,38 +51,67 @@ use crate::scenario::{
 use crate::trajectory::TrajectoryBuf;
 use std::vec::Vec;
 
-/// A profile that owns its samples.
+/// A profile that owns its samples. Like [`Signal`] it is made only from a validated
+/// signal or validated samples (its shape is private: docs/decisions.md, decision 106):
+///
+/// ```
+/// use fmwr_core::stepping::OwnedSignal;
+/// assert!(OwnedSignal::samples("com_x", vec![1.0, 0.0], vec![0.0, 0.0]).is_err());
+/// let s = OwnedSignal::samples("com_x", vec![0.0, 1.0], vec![0.0, 0.5]).unwrap();
+/// assert_eq!(s.as_signal().eval(0.5).v, 0.25);
+/// ```
+///
+/// ```compile_fail,E0599
+/// let s = fmwr_core::stepping::OwnedSignal::Samples(vec![1.0, 0.0], vec![0.0, 0.0]);
+/// ```
 #[derive(Debug, Clone, PartialEq)]
-pub enum OwnedSignal {
+pub struct OwnedSignal(Owned);
+
+#[derive(Debug, Clone, PartialEq)]
+enum Owned {
     /// a constant or sinusoids (nothing borrowed)
     Sines(Signal<'static>),
-    /// samples `(t, v)`
+    /// samples `(t, v)`, validated
     Samples(Vec<Real>, Vec<Real>),
 }
 
 impl OwnedSignal {
     /// A copy of `s`.
     pub fn new(s: &Signal<'_>) -> Self {
-        match s.sampled() {
-            None => OwnedSignal::Sines(Signal::from_terms(s.offset().unwrap_or(0.0), s.terms())),
-            Some((t, v)) => OwnedSignal::Samples(t.to_vec(), v.to_vec()),
+        OwnedSignal(match s.sampled() {
+            None => Owned::Sines(Signal::from_terms(s.offset().unwrap_or(0.0), s.terms())),
+            Some((t, v)) => Owned::Samples(t.to_vec(), v.to_vec()),
+        })
+    }
+
+    /// Samples `v` at times `t`, validated as [`Signal::samples`] does.
+    pub fn samples(name: &'static str, t: Vec<Real>, v: Vec<Real>) -> Result<Self, Error> {
+        Signal::samples(name, &t, &v)?;
+        Ok(OwnedSignal(Owned::Samples(t, v)))
+    }
+
+    /// The profile as a signal that borrows nothing, unless it is sampled.
+    pub fn unsampled(&self) -> Option<Signal<'static>> {
+        match &self.0 {
+            Owned::Sines(s) => Some(*s),
+            Owned::Samples(..) => None,
         }
     }
 
     /// A reference to the profile: the sinusoids as they are, sampled ones through `tmp`.
     #[inline]
     fn lend<'s>(&'s self, tmp: &'s mut Option<Signal<'s>>) -> &'s Signal<'s> {
-        match self {
-            OwnedSignal::Sines(s) => s,
-            OwnedSignal::Samples(t, v) => tmp.insert(Signal::validated_samples(t, v)),
+        match &self.0 {
+            Owned::Sines(s) => s,
+            Owned::Samples(t, v) => tmp.insert(Signal::validated_samples(t, v)),
         }
     }
 
     /// The profile, lending the samples.
     pub fn as_signal(&self) -> Signal<'_> {
-        match self {
-            OwnedSignal::Sines(s) => *s,
-            OwnedSignal::Samples(t, v) => Signal::validated_samples(t, v),
+        match &self.0 {
+            Owned::Sines(s) => *s,
+            Owned::Samples(t, v) => Signal::validated_samples(t, v),
         }
     }
 }

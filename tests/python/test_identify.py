@@ -49,10 +49,18 @@ def test_recovers_every_identifiable_parameter(fit_weighed):
         assert abs(mu[i] - TRUTH[f"mu_roll_{i}"]) < MU_ROLL_ABS, (i, mu[i])
     assert sorted(WHEELS, key=mu.__getitem__) == sorted(WHEELS, key=lambda i: TRUTH[f"mu_roll_{i}"])
     # back-EMF slope and viscous friction act alike (τs/ω0 + b per wheel, the motors shorted
-    # in the coasts): the fit says so per wheel, and their sum is what it determines
+    # in the coasts): the fit says so per wheel, and their sum is what it determines, the
+    # viscous part at the wheel's share of the load (the plant's law: b_i N_i / N̄), here
+    # from the loads the core's plant reports for the truth
+    plant = fmwr.identify.model.scenario_of(TRUTH, fmwr.identify.Knowns()).plant(seed=0)
+    plant.step(np.zeros(4))
+    loads = plant.last_detail()["loads"]
+    share = loads / np.mean(loads)
+    assert np.array_equal(share, fmwr.identify.model.load_share(TRUTH, fmwr.identify.Knowns()))
+    assert share.max() > 1.15 and share.min() < 0.85  # the COM offset makes the shares differ
     for i in WHEELS:
         assert not fit.determined[f"b_visc_{i}"] and not fit.determined[f"no_load_speed_{i}"]
-        want = TRUTH[f"stall_torque_{i}"] / TRUTH[f"no_load_speed_{i}"] + TRUTH[f"b_visc_{i}"]
+        want = TRUTH[f"stall_torque_{i}"] / TRUTH[f"no_load_speed_{i}"] + TRUTH[f"b_visc_{i}"] * share[i - 1]
         got, sd = fit.damping[i]
         assert got == pytest.approx(want, rel=0.08) and 0 < sd < 0.05 * want
         assert f"damping of wheel {i}" in fit.report()
@@ -189,8 +197,20 @@ def test_fit_arguments_are_checked(train):
     with pytest.raises(ValueError, match=r"fixed\['mb'\] must be a number in"):
         fmwr.identify(train, fixed={"mb": -1.0})
     # a per-wheel name without its number is all four wheels; a numbered one keeps its own
-    with pytest.raises(ValueError, match=r"fixed\['b_visc_1'\] must be a number in"):
+    # ... and a message names the key as it was written
+    with pytest.raises(ValueError, match=r"fixed\['b_visc'\] must be a number in"):
         fmwr.identify(train, fixed={"b_visc": -1.0})
+    with pytest.raises(ValueError, match=r"fixed\['b_visc'\] must be a number in"):
+        fmwr.identify(train, fixed={"b_visc": True})
+    with pytest.raises(ValueError, match=r"fixed\['b_visc_3'\] must be a number in"):
+        fmwr.identify(train, fixed={"b_visc": 0.004, "b_visc_3": float("nan")})
+    # a prior is (mean, std) of two real numbers, std > 0
+    for prior in (5.0, (True, 1.0), (12.0,), (12.0, 0.0), "12,1", (12.0, float("inf"))):
+        with pytest.raises(ValueError, match=r"priors\['mb'\] must be \(mean, std\)"):
+            fmwr.identify(train, priors={"mb": prior})
+    # free names what is held by default; everything else is fitted unless fixed
+    with pytest.raises(ValueError, match=r"free names parameters held unless freed.*'mb'"):
+        fmwr.identify(train, free=["mb"])
     fit = fmwr.identify(train[:1], fixed={"b_visc_2": 0.006, "b_visc": 0.004}, stride=2.0, max_nfev=1)
     # (and the odometry's scales, held at 1 unless freed)
     assert fit.fixed == {"b_visc_1": 0.004, "b_visc_2": 0.006, "b_visc_3": 0.004, "b_visc_4": 0.004,
@@ -202,6 +222,21 @@ def test_fit_arguments_are_checked(train):
     short = [fmwr.identify.DriveLog(t=train[0].t[:4], pose=train[0].pose[:4], command=train[0].command[:4])]
     with pytest.raises(ValueError, match="no window"):
         fmwr.identify(short, window=1.0)
+
+
+def test_synthetic_truth_is_checked_and_per_wheel_names_stand_for_all_four():
+    # a misspelt or unknown name is refused, not ignored
+    with pytest.raises(ValueError, match=r"unknown parameter.*\['mass'\] in truth"):
+        synthetic_logs(("straight",), duration=1.0, truth={"mass": 12.0})
+    with pytest.raises(ValueError, match=r"truth\['b_visc'\] must be a number in"):
+        synthetic_logs(("straight",), duration=1.0, truth={"b_visc": -0.1})
+    base = synthetic_logs(("straight",), duration=1.0, seed=3)[0]
+    # all four wheels' viscous friction raised through the one name: the robot is slower
+    damped = synthetic_logs(("straight",), duration=1.0, seed=3, truth={"b_visc": 0.03})[0]
+    four = synthetic_logs(("straight",), duration=1.0, seed=3,
+                          truth={f"b_visc_{i}": 0.03 for i in range(1, 5)})[0]
+    assert np.array_equal(damped.pose, four.pose)
+    assert np.linalg.norm(damped.pose[-1, :2]) < 0.95 * np.linalg.norm(base.pose[-1, :2])
 
 
 def test_cli_identify(tmp_path, train, capsys):

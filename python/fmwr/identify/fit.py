@@ -22,6 +22,8 @@ from .model import (
     Knowns,
     Rollouts,
     bounds,
+    load_share,
+    per_wheel_keys,
     scenario_of,
     vector,
     windows_of,
@@ -126,7 +128,7 @@ class Identification:
                 lines.append(f"{n:<17} {self.values[n]:>11.5g} {s:>10.3g}  {status}")
         for i, (d, sd) in self.damping.items():
             status = "determined" if sd < DETERMINED_BELOW * abs(d) else "NOT determined either"
-            lines.append(f"damping of wheel {i}: stall_torque_{i}/no_load_speed_{i} + b_visc_{i} = {d:.5g} ± {sd:.2g} "
+            lines.append(f"damping of wheel {i}: stall_torque_{i}/no_load_speed_{i} + b_visc_{i}·N{i}/N̄ = {d:.5g} ± {sd:.2g} "
                          f"N·m·s/rad ({status})")
         if self.odometry_ratio is not None:
             q, sq = self.odometry_ratio
@@ -212,26 +214,31 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
         raise ValueError(f"loss must be one of {', '.join(map(repr, LOSSES))} (got {loss!r})")
     kn = knowns or Knowns(params=params or RobotParams())
     lg: List[DriveLog] = as_logs(logs, **read)
-    fixed = _per_wheel_keys(fixed or {})
-    priors = _per_wheel_keys(priors or {})
-    initial = _per_wheel_keys(initial or {})
+    fixed, said_fixed = per_wheel_keys(fixed or {})
+    priors, said_priors = per_wheel_keys(priors or {})
+    initial, said_initial = per_wheel_keys(initial or {})
     start = dict(INITIAL, **initial)
     rng_bounds = bounds(kn.params)
     freed = (free,) if isinstance(free, str) else tuple(free)
-    for name, table in (("fixed", fixed), ("priors", priors), ("initial", initial or {}), ("free", freed)):
+    for name, table in (("fixed", fixed), ("priors", priors), ("initial", initial), ("free", freed)):
         bad = [k for k in table if k not in PARAMETERS]
         if bad:
             raise ValueError(f"unknown parameter(s) {bad} in {name}; valid: {', '.join(PARAMETERS)}")
+    not_held = [k for k in freed if k not in HELD]
+    if not_held:
+        raise ValueError(f"free names parameters held unless freed ({', '.join(HELD)}); {not_held} are "
+                         f"fitted anyway unless fixed")
     both = [k for k in freed if k in fixed]
     if both:
         raise ValueError(f"parameter(s) {both} are both fixed and free")
     for k, v in initial.items():
-        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not np.isfinite(v):
-            raise ValueError(f"initial[{k!r}] must be a finite number ({DESCRIPTIONS[k]}) (got {v!r})")
+        if not _is_real(v) or not np.isfinite(v):
+            raise ValueError(f"initial[{said_initial[k]!r}] must be a finite number ({DESCRIPTIONS[k]}) (got {v!r})")
     for k, v in fixed.items():
         lo, hi = rng_bounds[k]
-        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not (np.isfinite(v) and lo <= v <= hi):
-            raise ValueError(f"fixed[{k!r}] must be a number in [{lo}, {hi}] ({DESCRIPTIONS[k]}) (got {v!r})")
+        if not _is_real(v) or not (np.isfinite(v) and lo <= v <= hi):
+            raise ValueError(f"fixed[{said_fixed[k]!r}] must be a number in [{lo}, {hi}] ({DESCRIPTIONS[k]}) "
+                             f"(got {v!r})")
     held = tuple(k for k in HELD if k not in freed and k not in fixed)
     fixed = {**fixed, **{k: HELD[k] for k in held}}
     for k, v in fixed.items():
@@ -241,9 +248,11 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
         if on_held:
             raise ValueError(f"{name} for held parameter(s) {on_held}: they are held at {HELD[on_held[0]]:g} "
                              f"unless named in free=[...]")
-    for k, (mu, sd) in priors.items():
-        if not (np.isfinite(mu) and np.isfinite(sd) and sd > 0):
-            raise ValueError(f"priors[{k!r}] must be (mean, std) with std > 0 (got {(mu, sd)!r})")
+    for k, p in priors.items():
+        if isinstance(p, (str, bytes)) or not isinstance(p, Sequence) or len(p) != 2 \
+                or not all(_is_real(x) and np.isfinite(x) for x in p) or not p[1] > 0:
+            raise ValueError(f"priors[{said_priors[k]!r}] must be (mean, std), two finite numbers with std > 0 "
+                             f"(got {p!r})")
     free = tuple(n for n in PARAMETERS if n not in fixed)
     fi = np.array([PARAMETERS.index(n) for n in free])
     scale = np.array([max(abs(start[n]), TYPICAL[n]) for n in free])
@@ -367,42 +376,40 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
                           determined=determined, unidentified=unident, singular_values=S, knowns=kn,
                           cost=float(res.cost), rms=float(np.sqrt(np.mean(r**2))), nfev=int(res.nfev),
                           windows=n_w, command=ro.command, correlations=correlations,
-                          damping=_wheel_damping(values, free, scale, cov, determined),
+                          damping=_wheel_damping(values, free, scale, cov, determined, kn),
                           odometry_ratio=_odometry_ratio(values, free, scale, cov), held=held)
 
 
-#: Names that stand for one parameter per wheel (``name_1`` … ``name_4``).
-PER_WHEEL = ("stall_torque", "no_load_speed", "b_visc", "mu_roll")
-
-
-def _per_wheel_keys(table: Mapping[str, Any]) -> Dict[str, Any]:
-    """``table`` with a per-wheel name without its number given to all four wheels (a wheel
-    named on its own keeps its own value)."""
-    out: Dict[str, Any] = {}
-    for k, v in table.items():
-        if k in PER_WHEEL:
-            for i in range(1, 5):
-                out.setdefault(f"{k}_{i}", v)
-        else:
-            out[k] = v
-    return out
+def _is_real(v: Any) -> bool:
+    """A real number (bool is not one)."""
+    return not isinstance(v, bool) and isinstance(v, (int, float, np.integer, np.floating))
 
 
 def _wheel_damping(values: Mapping[str, float], free: Sequence[str], scale: np.ndarray, cov: np.ndarray,
-                   determined: Mapping[str, bool]) -> Dict[int, Tuple[float, float]]:
-    """Per wheel whose no-load speed or viscous friction is not determined, the sum
-    ``τs/ω0 + b`` the logs do determine, with its std (the covariance over the determined
-    directions, along the sum's gradient in the normalised parameters)."""
+                   determined: Mapping[str, bool], kn: Knowns) -> Dict[int, Tuple[float, float]]:
+    """Per wheel whose no-load speed or viscous friction is not determined, the damping
+    ``τs/ω0 + b Ni/N̄`` the logs do determine (back-EMF and viscous friction act alike on
+    the wheel speed; the viscous part scales with the wheel's share of the load), with its
+    std (the covariance over the determined directions, along its gradient in the
+    normalised parameters; the load share's by a central difference in the COM)."""
     out: Dict[int, Tuple[float, float]] = {}
-    for i in range(1, 5):
+    undetermined = [i for i in range(1, 5)
+                    if not all(determined.get(n, True) for n in (f"no_load_speed_{i}", f"b_visc_{i}"))]
+    if not undetermined:
+        return out
+    share = load_share(values, kn)
+    h = 1e-4
+    d_share = {c: (load_share({**values, c: values[c] + h}, kn) - load_share({**values, c: values[c] - h}, kn)) / (2 * h)
+               for c in ("cx", "cy") if c in free}
+    for i in undetermined:
         ts, w0, b = (f"stall_torque_{i}", f"no_load_speed_{i}", f"b_visc_{i}")
-        if all(determined.get(n, True) for n in (w0, b)):
-            continue
         grad = np.zeros(len(free))
-        for n, d in ((ts, 1.0 / values[w0]), (w0, -values[ts] / values[w0] ** 2), (b, 1.0)):
+        parts = [(ts, 1.0 / values[w0]), (w0, -values[ts] / values[w0] ** 2), (b, share[i - 1])]
+        parts += [(c, values[b] * d[i - 1]) for c, d in d_share.items()]
+        for n, d in parts:
             if n in free:
                 grad[free.index(n)] = d * scale[free.index(n)]
-        out[i] = (values[ts] / values[w0] + values[b], float(np.sqrt(max(grad @ cov @ grad, 0.0))))
+        out[i] = (values[ts] / values[w0] + values[b] * share[i - 1], float(np.sqrt(max(grad @ cov @ grad, 0.0))))
     return out
 
 

@@ -26,6 +26,23 @@ PARAMETERS: Tuple[str, ...] = (
     "roller_visc", "roller_mu", "delay",
     "odom_scale_xy", "odom_scale_phi",
 )
+#: Names that stand for one parameter per wheel (``name_1`` … ``name_4``).
+PER_WHEEL: Tuple[str, ...] = tuple(dict.fromkeys(n[:-2] for n in PARAMETERS if n[-2:] in ("_1", "_2", "_3", "_4")))
+
+
+def per_wheel_keys(table: Mapping[str, Any]) -> Tuple[Dict[str, Any], Dict[str, str]]:
+    """``table`` with a per-wheel name without its number given to all four wheels (a wheel
+    named on its own keeps its own value), and for each resulting name the key the user
+    wrote (for messages)."""
+    out: Dict[str, Any] = {}
+    said: Dict[str, str] = {}
+    for k, v in table.items():
+        for key in ([f"{k}_{i}" for i in range(1, 5)] if k in PER_WHEEL else [k]):
+            if key == k or key not in out:
+                out[key], said[key] = v, k
+    return out, said
+
+
 #: Parameters of the odometry, not of the robot the simulator drives (decision 104), and the
 #: value each is held at unless the fit frees it: 1, exact odometry (the effect off).
 HELD: Dict[str, float] = {"odom_scale_xy": 1.0, "odom_scale_phi": 1.0}
@@ -110,6 +127,16 @@ class Knowns:
     omega_s: float = 0.5
     roller_speed_s: float = 0.02
     dt: float = 0.005
+
+
+def load_share(values: Mapping[str, float], knowns: Knowns) -> np.ndarray:
+    """Each wheel's normal load over the mean, ``Ni/N̄``, of the robot ``values``, as the
+    core's plant computes it (its viscous friction is ``b_i Ni/N̄``)."""
+    plant = scenario_of(values, knowns).plant(seed=0)
+    plant.step(np.zeros(4))
+    loads = np.asarray(plant.last_detail()["loads"], dtype=float)
+    share: np.ndarray = loads / loads.mean()
+    return share
 
 
 def scenario_of(values: Mapping[str, float], knowns: Knowns, *, command: str = "voltage", duration: float = 1.0,

@@ -12,7 +12,18 @@ import numpy as np
 from .. import _fmwr, conventions
 from ..params import RobotParams
 from .logs import DriveLog
-from .model import HELD, Knowns, bounds, exact_odometry, floating_switch_volts, held_average, odometry, scenario_of
+from .model import (
+    HELD,
+    PARAMETERS,
+    Knowns,
+    bounds,
+    exact_odometry,
+    floating_switch_volts,
+    held_average,
+    odometry,
+    per_wheel_keys,
+    scenario_of,
+)
 
 #: The manoeuvres :func:`synthetic_logs` knows: body-frame direction ``(v_x, v_y, L φ̇)``.
 MANOEUVRES: Dict[str, Tuple[float, float, float]] = {
@@ -78,14 +89,18 @@ def synthetic_logs(manoeuvres: Sequence[str] = tuple(MANOEUVRES), *, truth: Opti
     unknown = [m for m in manoeuvres if m not in MANOEUVRES]
     if unknown:
         raise ValueError(f"unknown manoeuvre(s) {unknown}; valid: {', '.join(MANOEUVRES)}")
-    truth = dict(TRUTH, **(truth or {}))
+    given, said = per_wheel_keys(truth or {})
+    unknown = [k for k in given if k not in PARAMETERS]
+    if unknown:
+        raise ValueError(f"unknown parameter(s) {unknown} in truth; valid: {', '.join(PARAMETERS)}")
+    truth = dict(TRUTH, **given)
     kn = knowns or Knowns()
-    for name in HELD:
-        lo, hi = bounds(kn.params)[name]
-        value = truth[name]
+    rng_bounds = bounds(kn.params)
+    for name, value in given.items():
+        lo, hi = rng_bounds[name]
         if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
-                or not lo <= value <= hi:
-            raise ValueError(f"truth[{name!r}] must be a number in [{lo}, {hi}] (got {value!r})")
+                or not (np.isfinite(value) and lo <= value <= hi):
+            raise ValueError(f"truth[{said[name]!r}] must be a number in [{lo}, {hi}] (got {value!r})")
     rng = np.random.default_rng(seed)
     steps = round(duration / dt)
     scale = duration / _KNOTS_T[-1]

@@ -323,8 +323,8 @@ pub fn signal_of(v: &Bound<'_, PyAny>, name: &'static str) -> PyResult<OwnedSign
     match kind_of(d, name, ProfileKind::NAMES, ProfileKind::from_name)? {
         ProfileKind::Constant => {
             let value = real(&item(d, "value", name)?, &format!("{name}.value"))?;
-            Ok(OwnedSignal::Sines(
-                Signal::sines(name, value, &[]).map_err(to_py)?,
+            Ok(OwnedSignal::new(
+                &Signal::sines(name, value, &[]).map_err(to_py)?,
             ))
         }
         ProfileKind::Sinusoids => {
@@ -347,15 +347,14 @@ pub fn signal_of(v: &Bound<'_, PyAny>, name: &'static str) -> PyResult<OwnedSign
                     phase: t[2],
                 });
             }
-            Ok(OwnedSignal::Sines(
-                Signal::sines(name, offset, &terms).map_err(to_py)?,
+            Ok(OwnedSignal::new(
+                &Signal::sines(name, offset, &terms).map_err(to_py)?,
             ))
         }
         ProfileKind::Samples => {
             let t = floats(&item(d, "t", name)?, &format!("{name}.t"))?;
             let vals = floats(&item(d, "v", name)?, &format!("{name}.v"))?;
-            Signal::samples(name, &t, &vals).map_err(to_py)?;
-            Ok(OwnedSignal::Samples(t, vals))
+            OwnedSignal::samples(name, t, vals).map_err(to_py)
         }
     }
 }
@@ -401,9 +400,9 @@ fn heading_of(h: &Bound<'_, PyAny>) -> PyResult<Heading> {
             .ok_or_else(|| value_error(format!("{} (got '{s}')", heading_expected())));
     }
     if h.cast::<PyDict>().is_ok() {
-        return match signal_of(h, "reference.heading")? {
-            OwnedSignal::Sines(s) => Ok(Heading::Profile(s)),
-            OwnedSignal::Samples(..) => Err(value_error(
+        return match signal_of(h, "reference.heading")?.unsampled() {
+            Some(s) => Ok(Heading::Profile(s)),
+            None => Err(value_error(
                 "reference.heading: a sampled heading needs a sampled path (fmwr.Trajectory); \
                  here give a constant or sinusoids",
             )),
