@@ -77,6 +77,8 @@ def test_a_gain_of_any_value_is_taken_or_refused_by_name(name: str, data: st.Dat
     except ValueError as e:
         event("outcome: clear error")
         assert gain in str(e), str(e)
+        return
+    event("outcome: taken")
 
 
 profile_dicts = st.fixed_dictionaries(
@@ -130,6 +132,8 @@ def test_the_cli_set_parser_gives_a_scenario_or_a_clear_error(items: list) -> No
     except (CLIError, ValueError) as e:
         event("outcome: clear error")
         assert str(e), "an error says what is wrong"
+        return
+    event("outcome: taken")
 
 
 @pytest.mark.parametrize("controller", ["rise_ac", "computed_torque"])
