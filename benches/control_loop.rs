@@ -27,7 +27,7 @@
 //! | | | loop step rise_ac (latency table; profiles via Scenario::exo, not GridSignal) | 1.056 µs (p50) | 1.46 µs |
 //! | | | case2_run/rise_ac | 48.6 ms | |
 //! | | | case2_run/rise_only | 29.4 ms | |
-//! | 0.1.0 (dcc740a) | another machine of the same kind, quiet (load 1.0), rustc 1.95; one run of these two only | controller_step/rise_ac | 645 ns | |
+//! | 0.1.0 (dcc740a) | AMD EPYC (lscpu "AMD EPYC"), 2 vCPU, quiet (load 1.0), rustc 1.95; one run of these two only | controller_step/rise_ac | 645 ns | |
 //! | | | case2_run/rise_ac | 107.3 ms | |
 use criterion::{criterion_group, BenchmarkId, Criterion};
 use fmwr_core::controller::{
