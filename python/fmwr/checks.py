@@ -12,11 +12,16 @@ from typing import Any, Optional, Tuple
 
 import numpy as np
 
-__all__ = ["count", "real", "reals"]
+__all__ = ["count", "is_real", "real", "reals"]
 
 
 def _type(value: Any) -> str:
     return type(value).__name__
+
+
+def is_real(value: Any) -> bool:
+    """Whether ``value`` is a real number: a bool is not one, nor is a string."""
+    return not isinstance(value, (bool, np.bool_)) and isinstance(value, numbers.Real)
 
 
 def real(value: Any, name: str) -> float:
@@ -25,7 +30,7 @@ def real(value: Any, name: str) -> float:
     Raises:
         ValueError: naming ``name``.
     """
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+    if not is_real(value):
         raise ValueError(f"{name} must be a real number (got {_type(value)} {value!r})")
     return float(value)
 

@@ -10,6 +10,7 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Set, Tuple
 
 import numpy as np
 
+from ..checks import is_real
 from ..params import RobotParams
 from ..scenario import Actuator, Drive, Scenario
 from .logs import DriveLog, as_logs
@@ -204,7 +205,7 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
     """
     optimize = _require_scipy()
     for name, x in (("window", window), ("stride", stride), *((f"noise[{i}]", v) for i, v in enumerate(noise))):
-        if isinstance(x, bool) or not isinstance(x, (int, float)) or not (np.isfinite(x) and x > 0):
+        if not is_real(x) or not (np.isfinite(x) and x > 0):
             raise ValueError(f"{name} must be a number > 0 (got {x!r})")
     if len(noise) != 4:
         raise ValueError(f"noise must be 4 numbers: position (m), heading (rad), speed (m/s), yaw rate (rad/s) (got {noise!r})")
@@ -232,11 +233,11 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
     if both:
         raise ValueError(f"parameter(s) {both} are both fixed and free")
     for k, v in initial.items():
-        if not _is_real(v) or not np.isfinite(v):
+        if not is_real(v) or not np.isfinite(v):
             raise ValueError(f"initial[{said_initial[k]!r}] must be a finite number ({DESCRIPTIONS[k]}) (got {v!r})")
     for k, v in fixed.items():
         lo, hi = rng_bounds[k]
-        if not _is_real(v) or not (np.isfinite(v) and lo <= v <= hi):
+        if not is_real(v) or not (np.isfinite(v) and lo <= v <= hi):
             raise ValueError(f"fixed[{said_fixed[k]!r}] must be a number in [{lo}, {hi}] ({DESCRIPTIONS[k]}) "
                              f"(got {v!r})")
     held = tuple(k for k in HELD if k not in freed and k not in fixed)
@@ -250,7 +251,7 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
                              f"unless named in free=[...]")
     for k, p in priors.items():
         if isinstance(p, (str, bytes)) or not isinstance(p, Sequence) or len(p) != 2 \
-                or not all(_is_real(x) and np.isfinite(x) for x in p) or not p[1] > 0:
+                or not all(is_real(x) and np.isfinite(x) for x in p) or not p[1] > 0:
             raise ValueError(f"priors[{said_priors[k]!r}] must be (mean, std), two finite numbers with std > 0 "
                              f"(got {p!r})")
     free = tuple(n for n in PARAMETERS if n not in fixed)
@@ -378,11 +379,6 @@ def identify(logs: Any, *, knowns: Optional[Knowns] = None, params: Optional[Rob
                           windows=n_w, command=ro.command, correlations=correlations,
                           damping=_wheel_damping(values, free, scale, cov, determined, kn),
                           odometry_ratio=_odometry_ratio(values, free, scale, cov), held=held)
-
-
-def _is_real(v: Any) -> bool:
-    """A real number (bool is not one)."""
-    return not isinstance(v, bool) and isinstance(v, (int, float, np.integer, np.floating))
 
 
 def _wheel_damping(values: Mapping[str, float], free: Sequence[str], scale: np.ndarray, cov: np.ndarray,

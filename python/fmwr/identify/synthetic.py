@@ -10,6 +10,7 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 
 from .. import _fmwr, conventions
+from ..checks import is_real
 from ..params import RobotParams
 from .logs import DriveLog
 from .model import (
@@ -98,8 +99,7 @@ def synthetic_logs(manoeuvres: Sequence[str] = tuple(MANOEUVRES), *, truth: Opti
     rng_bounds = bounds(kn.params)
     for name, value in given.items():
         lo, hi = rng_bounds[name]
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
-                or not (np.isfinite(value) and lo <= value <= hi):
+        if not is_real(value) or not (np.isfinite(value) and lo <= value <= hi):
             raise ValueError(f"truth[{said[name]!r}] must be a number in [{lo}, {hi}] (got {value!r})")
     rng = np.random.default_rng(seed)
     steps = round(duration / dt)
